@@ -57,7 +57,7 @@ def _window(length, *, per_support=False, step=10.0, slab="crts2"):
 
 def test_fixed_segment_has_no_window_and_transfer_is_a_no_op():
     tm = build_track(TrackParams(run_length=50.0))
-    assert tm.window_bays == 0 and tm.window_basis.shape == (0, tm.n_modes)
+    assert tm.window_bays == 0 and tm.window_shift.shape == (0, 0)
     st = new_track_state(tm)
     track_static(tm, st, tm.x_start - OFFSETS, _loads())
     before = [a.copy() for a in st]

@@ -26,14 +26,41 @@ import numba  # noqa: E402
 
 JIT_OPTIONS = {"cache": True, "fastmath": False, "error_model": "numpy", "nogil": True}
 
+FAST_SUMS = {"reassoc", "nsz", "contract"}
+"""fastmath flags for the long modal sums of the track (``@njit(fastmath=FAST_SUMS)``).
 
-def njit(*args, **kwargs):
-    """``numba.njit`` with the project's settings; use as ``@njit`` or ``@njit(inline=...)``."""
+They let LLVM reorder and vectorise sums over hundreds of rail modes and fuse multiply-adds,
+which changes results only at round-off level (the summation order); they do not assume finite
+values ("nnan" / "ninf" are left out), so the non-finite checks keep working.  Compiled code is
+fixed for a machine, so runs stay bit-identical whatever the worker count or backend; across
+CPUs the last bits may differ, as they do for libm.
+"""
+
+
+try:  # numba's private switch for code without reference counting
+    from numba.core.cpu import CPUTargetOptions as _Options
+
+    _NO_REFCOUNT = {"_nrt": False} if hasattr(_Options, "_nrt") else {}
+except ImportError:  # pragma: no cover - other numba layouts
+    _NO_REFCOUNT = {}
+
+
+def njit(*args, refcount: bool = True, **kwargs):
+    """``numba.njit`` with the project's settings; use as ``@njit`` or ``@njit(inline=...)``.
+
+    ``refcount=False`` compiles a kernel of the step loop without numba's reference counting
+    (where numba offers it).  Such a kernel must not allocate or return arrays; in exchange a
+    call no longer pays an atomic increment and decrement for every array of the model
+    NamedTuples it receives, which cost about 0.3 us per call of a track kernel (tens of
+    arrays), more than the work of most of them.
+    """
     options = dict(JIT_OPTIONS)
+    if not refcount:
+        options.update(_NO_REFCOUNT)
     options.update(kwargs)
     if args and callable(args[0]) and len(args) == 1:
         return numba.njit(**options)(args[0])
     return numba.njit(*args, **options)
 
 
-__all__ = ["njit", "JIT_OPTIONS"]
+__all__ = ["njit", "JIT_OPTIONS", "FAST_SUMS"]

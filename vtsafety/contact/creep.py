@@ -148,7 +148,7 @@ def kalker_fine_table(nu: float, table: np.ndarray = KALKER_TABLE_E3,
     return float(x[0]), float(x[1] - x[0]), np.ascontiguousarray(values)
 
 
-@njit
+@njit(refcount=False)
 def kalker_lookup_t(x0, dx, values, a_over_b):
     """Tuple form of :func:`kalker_lookup`: returns (C11, C22, C23, C33)."""
     n = values.shape[1]
@@ -168,7 +168,7 @@ def kalker_lookup_t(x0, dx, values, a_over_b):
             values[3, i] + f * (values[3, i + 1] - values[3, i]))
 
 
-@njit
+@njit(refcount=False)
 def kalker_lookup(x0, dx, values, a_over_b, out):
     """C11, C22, C23, C33 at ``a_over_b`` from a fine table (see :func:`kalker_fine_table`).
 
@@ -186,7 +186,7 @@ def kalker_lookup(x0, dx, values, a_over_b, out):
     out[0], out[1], out[2], out[3] = kalker_lookup_t(x0, dx, values, a_over_b)
 
 
-@njit
+@njit(refcount=False)
 def kalker_fit_t(a_over_b, nu):
     """Paper's fit of the Kalker coefficients (eq. 39), g = a/b, nu = Poisson ratio."""
     g = a_over_b
@@ -199,13 +199,13 @@ def kalker_fit_t(a_over_b, nu):
     return c11, c22, c23, c33
 
 
-@njit
+@njit(refcount=False)
 def kalker_fit(a_over_b, nu, out):
     """Array form of :func:`kalker_fit_t` (out = float64[4])."""
     out[0], out[1], out[2], out[3] = kalker_fit_t(a_over_b, nu)
 
 
-@njit
+@njit(refcount=False)
 def she_factor(force_resultant, mu_n):
     """Shen-Hedrick-Elkins reduction alpha = F'_R / F_R (eqs. 35-36); 1 for F_R = 0."""
     if force_resultant <= 0.0:

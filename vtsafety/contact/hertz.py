@@ -47,7 +47,7 @@ H_P0 = 3  # maximum pressure [Pa]
 N_HERTZ_OUT = 4
 
 
-@njit
+@njit(refcount=False)
 def agm_elliptic(e2):
     """Complete elliptic integrals for modulus squared ``e2`` in [0, 1).
 
@@ -84,7 +84,7 @@ def agm_elliptic(e2):
     return K, K * s_over_e2
 
 
-@njit
+@njit(refcount=False)
 def curvature_ratio_of_k(k):
     """B/A of the Hertz ellipse with axis ratio k = b/a in (0, 1] (Johnson eq. 4.39)."""
     e2 = 1.0 - k * k
@@ -95,7 +95,7 @@ def curvature_ratio_of_k(k):
     return (K - kme) / (k * k * kme)
 
 
-@njit
+@njit(refcount=False)
 def axis_ratio(ratio):
     """Axis ratio k = b/a <= 1 of the Hertz ellipse for the curvature ratio ``ratio`` = B/A >= 1.
 
@@ -123,7 +123,7 @@ def axis_ratio(ratio):
     return math.exp(t1)
 
 
-@njit
+@njit(refcount=False)
 def hertz_solve(curv_a, curv_b, approach, e_star):
     """Tuple form of :func:`hertz_exact`: returns (P, a, b) without touching memory."""
     if approach <= 0.0 or curv_a <= 0.0:
@@ -136,7 +136,7 @@ def hertz_solve(curv_a, curv_b, approach, e_star):
     return force, a, k * a
 
 
-@njit
+@njit(refcount=False)
 def hertz_exact(curv_a, curv_b, approach, e_star, out):
     """Elliptic-integral Hertz solution for a given approach.
 
@@ -173,14 +173,14 @@ FIT_X_MAX = math.log(1.0e4)  # fit range of x = ln(B/A); clamped beyond
 FIT_MAX_REL_ERROR = 1.0e-4  # max relative error of F1, F2, k on the fit range
 
 
-@njit
+@njit(refcount=False)
 def _rational(c, x):
     num = ((((c[0] * x + c[1]) * x + c[2]) * x + c[3]) * x + c[4]) * x + c[5]
     den = ((x + c[6]) * x + c[7]) * x + c[8]
     return num / den
 
 
-@njit
+@njit(refcount=False)
 def hertz_fit_solve(curv_a, curv_b, approach, e_star, coeffs):
     """Tuple form of :func:`hertz_fit`: returns (P, a, b)."""
     if approach <= 0.0 or curv_a <= 0.0:
@@ -199,7 +199,7 @@ def hertz_fit_solve(curv_a, curv_b, approach, e_star, coeffs):
     return force, c / sk, c * sk
 
 
-@njit
+@njit(refcount=False)
 def hertz_fit(curv_a, curv_b, approach, e_star, coeffs, out):
     """Hertz solution by the correction factors F1, F2 (paper eqs. 31-33); see module notes.
 

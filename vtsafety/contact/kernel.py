@@ -168,7 +168,7 @@ def _gap_at(cm, side, py, pz, ry, rz, crp, srp):
     return qz - zr, ur, True
 
 
-@njit
+@njit(refcount=False)
 def _search(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """Online contact search for one wheel; tuple (gap, u_w, u_r, px, py, pz, status).
 
@@ -249,7 +249,7 @@ def _search(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     return g, u_best, ur, px, py, pz, status
 
 
-@njit
+@njit(refcount=False)
 def search_wheel(cm, side, y, z, phi, psi, rail_row, res):
     """Online contact search for one wheel.
 
@@ -327,7 +327,7 @@ def _candidate(cm, side, u, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp
     return g, ur, px, py, pz, inside
 
 
-@njit
+@njit(refcount=False)
 def _table(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """Table fast path of :func:`_search` (same arguments and results).
 
@@ -417,7 +417,7 @@ def _table(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     return best_g, best_u, best_ur, best_px, best_py, best_pz, status
 
 
-@njit
+@njit(refcount=False)
 def table_wheel(cm, side, y, z, phi, psi, rail_row, res):
     """Table fast path of :func:`search_wheel` (same arguments and results)."""
     t = _table(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
@@ -425,14 +425,14 @@ def table_wheel(cm, side, y, z, phi, psi, rail_row, res):
         res[k] = t[k]
 
 
-@njit
+@njit(refcount=False)
 def _locate(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     if cm.geometry_mode == 1:
         return _table(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi)
     return _search(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi)
 
 
-@njit
+@njit(refcount=False)
 def locate_wheel(cm, side, y, z, phi, psi, rail_row, res):
     """Contact point of one wheel by the model's geometry mode (arguments as search_wheel)."""
     t = _locate(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
@@ -440,7 +440,7 @@ def locate_wheel(cm, side, y, z, phi, psi, rail_row, res):
         res[k] = t[k]
 
 
-@njit
+@njit(refcount=False)
 def _one_wheel(cm, side, ws, rail_row, speed, out_ws, out_rail_row, out_diag_row):
     """Contact of one wheel: fills its diagnostics and rail row, adds its load to ``out_ws``."""
     y = ws[0]
@@ -600,7 +600,7 @@ def _one_wheel(cm, side, ws, rail_row, speed, out_ws, out_rail_row, out_diag_row
     return status
 
 
-@njit
+@njit(refcount=False)
 def wheelset_contact(cm, ws, rail, speed, out_ws, out_rail, out_diag):
     """Wheel-rail contact forces of one wheelset on its two rails.
 

@@ -59,7 +59,7 @@ class ConicalContact(NamedTuple):
     y_range: float = 0.012  # Lateral wheel-rail offset beyond which the flange would touch [m]
 
 
-@njit
+@njit(refcount=False)
 def conical_contact(cm, ws, rail, speed, out_ws, out_rail, out_diag):
     """Contact forces of one wheelset on conical wheels (see module docstring).
 
@@ -144,7 +144,7 @@ def conical_contact(cm, ws, rail, speed, out_ws, out_rail, out_diag):
     return status
 
 
-@njit
+@njit(refcount=False)
 def conical_static_height(cm, load):
     """Wheelset centre height z [m] (from the touching position) at which each wheel carries ``load`` [N] on level rails."""
     return -cm.hertz_G * load ** (2.0 / 3.0)

@@ -18,7 +18,7 @@ import numpy as np
 from vtsafety._jit import njit
 
 
-@njit
+@njit(refcount=False)
 def ramp_value(x, ramp_start, ramp_length):
     """Raised-cosine fade-in w(x) and its derivative dw/dx [1/m]."""
     if ramp_length <= 0.0:
@@ -31,7 +31,7 @@ def ramp_value(x, ramp_start, ramp_length):
     return 0.5 - 0.5 * np.cos(np.pi * u), 0.5 * np.pi * np.sin(np.pi * u) / ramp_length
 
 
-@njit
+@njit(refcount=False)
 def irregularity_at(irr, x0, dx, x, ramp_start, ramp_length, out):
     """Value and slope of the four irregularity components at running position x.
 

@@ -32,7 +32,7 @@ from vtsafety.dynamics.irregularity import irregularity_at
 from vtsafety.track.kernels import (
     TRACK_NONFINITE,
     TRACK_OK,
-    rail_at,
+    rails_at,
     track_predict,
     track_start,
     track_transfer,
@@ -99,7 +99,7 @@ class KernelParams(NamedTuple):
 N_DIAG = max(N_DIAG_PROFILE, N_DIAG_CONICAL)
 
 
-@njit
+@njit(refcount=False)
 def _contact(kind, cmc, cmp, ws, rail, speed, out_ws, out_rail, out_diag):
     """Contact of one wheelset: profile-based (``cmp``, vtsafety.contact) or conical (``cmc``)."""
     if kind == CONTACT_KIND_PROFILE:
@@ -107,7 +107,7 @@ def _contact(kind, cmc, cmp, ws, rail, speed, out_ws, out_rail, out_diag):
     return conical_contact(cmc, ws, rail, speed, out_ws, out_rail, out_diag)
 
 
-@njit
+@njit(refcount=False)
 def forces_with_rails(veh, kp, cmc, cmp, X, V, u_yd, rails, A, udot, F, work, ws, out_ws, loads, diag):
     """Vehicle accelerations A = M^-1 F(X, V) for given rail-head inputs; returns the worst contact status.
 
@@ -141,7 +141,7 @@ def forces_with_rails(veh, kp, cmc, cmp, X, V, u_yd, rails, A, udot, F, work, ws
     return worst
 
 
-@njit
+@njit(refcount=False)
 def rigid_rails(veh, kp, irr, s_front, rails, irr_buf):
     """Rail-head inputs of the four wheelsets on rigid track at leading-wheel position s_front."""
     v = kp.speed
@@ -158,7 +158,7 @@ def rigid_rails(veh, kp, irr, s_front, rails, irr_buf):
             rails[j, r, 5] = 0.0
 
 
-@njit
+@njit(refcount=False)
 def accelerations(veh, kp, cmc, cmp, irr, X, V, u_yd, s_front, A, udot, F, work, ws, rails,
                   irr_buf, out_ws, loads, diag):
     """:func:`forces_with_rails` on rigid track with the irregularity at ``s_front``."""
@@ -167,13 +167,13 @@ def accelerations(veh, kp, cmc, cmp, irr, X, V, u_yd, s_front, A, udot, F, work,
                              loads, diag)
 
 
-@njit
+@njit(refcount=False)
 def track_rails(veh, kp, tm, tst, irr, s_front, shift, rails, irr_buf, el, x_loads):
     """Rail-head inputs = irregularity + elastic rail displacement at each wheelset.
 
     ``shift`` is the track position minus the running distance of the leading wheelset [m]
     (``kp.track_shift`` for a fixed segment; a moving segment lowers it at each transfer).
-    ``x_loads`` float64[4] receives the wheelsets' track positions; ``el`` float64[2, 6] is
+    ``x_loads`` float64[4] receives the wheelsets' track positions; ``el`` float64[4, 2, 6] is
     scratch.  Returns the worst track status (TRACK_LOAD_OUTSIDE when a wheel is off the
     segment).
     """
@@ -181,14 +181,12 @@ def track_rails(veh, kp, tm, tst, irr, s_front, shift, rails, irr_buf, el, x_loa
     worst = TRACK_OK
     if kp.track_kind == TRACK_KIND_FLEXIBLE:
         for j in range(4):
-            xt = s_front + shift - (veh.x_wheelset[0] - veh.x_wheelset[j])
-            x_loads[j] = xt
-            st = rail_at(tm, tst, xt, el)
-            if st > worst:
-                worst = st
+            x_loads[j] = s_front + shift - (veh.x_wheelset[0] - veh.x_wheelset[j])
+        worst = rails_at(tm, tst, x_loads, el)
+        for j in range(4):
             for r in range(2):
                 for c in range(6):
-                    rails[j, r, c] += el[r, c]
+                    rails[j, r, c] += el[j, r, c]
     return worst
 
 
@@ -213,7 +211,7 @@ def state_derivative(veh, kp, cmc, cmp, X, V, u_yd, rails, zdot, p_out):
             p_out[2 * j + w] = diag[j, w, kp.diag_p]
 
 
-@njit
+@njit(refcount=False)
 def _filter_step(sos, zf, sig, x):
     """One sample of the low-pass cascade (direct form II transposed) for signal ``sig``."""
     y = x
@@ -225,7 +223,7 @@ def _filter_step(sos, zf, sig, x):
     return y
 
 
-@njit
+@njit(refcount=False)
 def _channels(veh, kp, X, sigf, p_static, floor, irr_lat, ch):
     """Per-wheel and floor-point channel values from the filtered signals (layout: indices.py).
 
@@ -256,7 +254,7 @@ def _channels(veh, kp, X, sigf, p_static, floor, irr_lat, ch):
         ch[CH_ACC + 2 * p + 1] = ay + aps * xp - aph * zp
 
 
-@njit
+@njit(refcount=False)
 def _aggregates(kp, hist, k):
     """The seven aggregated indices of output column k from its per-wheel channels."""
     g = CH_ACC + 2 * kp.n_floor
@@ -347,7 +345,7 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, sos, zi_unit, floor, p_static, X
     info[2] = -1
     info[3] = 0
 
-    el = np.zeros((2, 6))
+    el = np.zeros((4, 2, 6))
     x_loads = np.zeros(4)
     flexible = kp.track_kind == TRACK_KIND_FLEXIBLE
     # moving segment: transfer the track state forward by window_bays bays whenever the leading

@@ -304,7 +304,7 @@ def static_equilibrium(model: CoupledModel, kp: K.KernelParams, irr: np.ndarray,
     X[1::5] = -g_hertz * veh.static_wheel_load[0] ** (2.0 / 3.0)
     rails = np.zeros((4, 2, 6))
     irr_buf = np.zeros((4, 2))
-    el = np.zeros((2, 6))
+    el = np.zeros((4, 2, 6))
     x_loads = np.zeros(4)
     K.rigid_rails(veh, kp0, irr, kp.s_start, rails, irr_buf)
     X, diag, loads, ok = _vehicle_equilibrium(model, kp0, rails, X, tol, max_iter)

@@ -65,6 +65,8 @@ API (all kernels are numba ``@njit``; they mutate ``st`` in place and return an 
 ``track_predict(track, st, dt, psi, phi) -> int``   Zhai: rail X, V from n to n + 1.
 ``rail_at(track, st, x, out) -> int``   out float64[2, 6]: rows left/right rail head
                                         [y, z, phi, y_dot, z_dot, phi_dot].
+``rails_at(track, st, x_loads, out) -> int``  the same for all wheelsets, out float64[n, 2, 6];
+                                        caches the mode shapes for the following track_update.
 ``track_update(track, st, x_loads, loads, dt) -> int``  slab Newmark to n + 1, fastener forces,
                                         rail A_{n+1} (A_n -> A_{n-1}).
 ``track_transfer(track, st) -> int``    moving segment: shift the state by window_bays bays.
@@ -73,7 +75,7 @@ API (all kernels are numba ``@njit``; they mutate ``st`` in place and return an 
 One coupled step (n -> n + 1)::
 
     track_predict(track, st, dt, psi, phi)      # psi = phi = 0 on the first step
-    rail_at(track, st, x_wheel, out)            # for each wheelset, after track_positions
+    rails_at(track, st, x_loads, out)           # all wheelsets, after track_positions
     ... contact -> loads[n_wheelsets, 2, 4] ...
     track_update(track, st, x_loads, loads, dt)
 
@@ -102,6 +104,7 @@ from vtsafety.track.kernels import (
     TRACK_SINGULAR,
     fastener_force_at,
     rail_at,
+    rails_at,
     slab_at,
     track_energy,
     track_positions,
@@ -123,6 +126,6 @@ from vtsafety.track.params import TrackParams
 __all__ = [
     "TrackParams", "TrackModel", "TrackState", "build_track", "new_track_state",
     "stable_time_step", "track_positions", "track_static", "track_start", "track_predict",
-    "rail_at", "track_update", "track_transfer", "slab_at", "fastener_force_at", "track_energy",
+    "rail_at", "rails_at", "track_update", "track_transfer", "slab_at", "fastener_force_at", "track_energy",
     "TRACK_OK", "TRACK_LOAD_OUTSIDE", "TRACK_NONFINITE", "TRACK_SINGULAR", "STATUS_TEXT",
 ]

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from vtsafety._jit import njit
+from vtsafety._jit import FAST_SUMS, njit
 
 TRACK_OK = 0
 TRACK_LOAD_OUTSIDE = 1  # a wheel load lies outside the modelled segment (0, L)
@@ -45,7 +45,7 @@ def track_positions(track, s_front_wheel, offsets, out):
         out[j] = track.x_start + s_front_wheel - offsets[j]
 
 
-@njit
+@njit(fastmath=FAST_SUMS, refcount=False)
 def track_predict(track, st, dt, psi, phi):
     """Zhai's explicit update of the rail modal coordinates from step n to n + 1 (DESIGN 2.4).
 
@@ -79,7 +79,7 @@ def track_predict(track, st, dt, psi, phi):
     return TRACK_OK
 
 
-@njit
+@njit(refcount=False)
 def rail_at(track, st, x, out):
     """Elastic displacement and velocity of both rail heads at track position x.
 
@@ -125,27 +125,158 @@ def rail_at(track, st, x, out):
     return TRACK_OK
 
 
-@njit
+SINE_BLOCK = 8
+"""Modes per block of the mode-shape recurrence (independent lanes for the vector unit)."""
+
+
+@njit(fastmath=FAST_SUMS, refcount=False)
+def _mode_sines(track, x, sn, cs):
+    """sn[k] = sin((k + 1) theta), theta = pi x / L, for k < n_modes (cs: the cosines, scratch).
+
+    The first SINE_BLOCK terms come from the angle-addition recurrence, the rest from rotating
+    the term SINE_BLOCK places back by SINE_BLOCK theta, so that the recurrence runs in
+    SINE_BLOCK independent lanes; its round-off grows like (n_modes / SINE_BLOCK) eps.
+    """
+    nm = track.n_modes
+    theta = math.pi * x / track.length
+    c1 = math.cos(theta)
+    s1 = math.sin(theta)
+    sk = s1
+    ck = c1
+    for k in range(min(nm, SINE_BLOCK)):
+        sn[k] = sk
+        cs[k] = ck
+        sk, ck = sk * c1 + ck * s1, ck * c1 - sk * s1
+    cb = math.cos(SINE_BLOCK * theta)
+    sb = math.sin(SINE_BLOCK * theta)
+    for k in range(SINE_BLOCK, nm):
+        sn[k] = sn[k - SINE_BLOCK] * cb + cs[k - SINE_BLOCK] * sb
+        cs[k] = cs[k - SINE_BLOCK] * cb - sn[k - SINE_BLOCK] * sb
+
+
+@njit(refcount=False)
+def _load_sines(track, st, x_loads):
+    """Mode shapes sin((k + 1) pi x_j / L) of the loads at x_loads into st.load_sin (cached).
+
+    Returns False when there are more loads than cache slots (nothing cached).  Positions
+    outside (0, L) get their sines too; callers skip them.
+    """
+    n = x_loads.shape[0]
+    if n > st.load_x.shape[0]:
+        st.load_n[0] = 0
+        return False
+    load_x = st.load_x
+    if st.load_n[0] == n:
+        same = True
+        for j in range(n):
+            if load_x[j] != x_loads[j]:
+                same = False
+        if same:
+            return True
+    sn = st.load_sin
+    buf = st.window_buf
+    for j in range(n):
+        _mode_sines(track, x_loads[j], sn[j], buf)
+        load_x[j] = x_loads[j]
+    st.load_n[0] = n
+    return True
+
+
+@njit(fastmath=FAST_SUMS, refcount=False)
+def _head_sums(track, st, n, out):
+    """out[j, s, f] = sum_k rail_x[f, s, k] sin_jk, out[j, s, 3 + f] the same for rail_v."""
+    nm = track.n_modes
+    xr = st.rail_x
+    vr = st.rail_v
+    sn = st.load_sin
+    for j in range(n):
+        for s in range(2):
+            for f in range(3):
+                a = 0.0
+                b = 0.0
+                for k in range(nm):
+                    a += xr[f, s, k] * sn[j, k]
+                    b += vr[f, s, k] * sn[j, k]
+                out[j, s, f] = a
+                out[j, s, 3 + f] = b
+
+
+@njit(refcount=False)
+def rails_at(track, st, x_loads, out):
+    """:func:`rail_at` for several track positions at once (the wheelsets of one step).
+
+    Parameters
+    ----------
+    track : TrackModel
+    st : TrackState
+        Its mode-shape cache is filled for ``x_loads``, so that the following
+        :func:`track_update` with the same positions does not recompute it.
+    x_loads : float64[n]
+        Track positions [m].
+    out : float64[n, 2, 6]
+        Per position, the rows of :func:`rail_at` (equal to it up to the summation order:
+        the modal sums are vectorised).
+
+    Returns
+    -------
+    int
+        TRACK_OK, or TRACK_LOAD_OUTSIDE when a position is outside the segment (its rows are zero).
+    """
+    n = x_loads.shape[0]
+    status = TRACK_OK
+    if not _load_sines(track, st, x_loads):
+        for j in range(n):
+            s_j = rail_at(track, st, x_loads[j], out[j])
+            if s_j != TRACK_OK:
+                status = s_j
+        return status
+    _head_sums(track, st, n, out)
+    h = track.head_height
+    for j in range(n):
+        xj = x_loads[j]
+        if not (xj > 0.0 and xj < track.length):
+            status = TRACK_LOAD_OUTSIDE
+            for s in range(2):
+                for c in range(6):
+                    out[j, s, c] = 0.0
+        for s in range(2):
+            out[j, s, 0] -= h * out[j, s, 2]
+            out[j, s, 3] -= h * out[j, s, 5]
+    return status
+
+
+@njit(refcount=False)
 def _support_projection(track, st):
     """Rail displacement / velocity at the supports as DST coefficients (support_x, support_v)."""
     ux, uv = st.support_x, st.support_v
+    xr, vr = st.rail_x, st.rail_v
+    if track.classes_identity:
+        # every mode is its own class with sign +1: the projection is a copy (0 + 1 x = x)
+        for f in range(3):
+            for s in range(2):
+                for r in range(track.n_classes):
+                    ux[f, s, r] = xr[f, s, r]
+                    uv[f, s, r] = vr[f, s, r]
+        return
     for f in range(3):
         for s in range(2):
             for r in range(track.n_classes):
                 ux[f, s, r] = 0.0
                 uv[f, s, r] = 0.0
+    mode_class = track.mode_class
+    mode_sign = track.mode_sign
     for k in range(track.n_modes):
-        r = track.mode_class[k]
+        r = mode_class[k]
         if r < 0:
             continue
-        sg = track.mode_sign[k]
+        sg = mode_sign[k]
         for f in range(3):
             for s in range(2):
-                ux[f, s, r] += sg * st.rail_x[f, s, k]
-                uv[f, s, r] += sg * st.rail_v[f, s, k]
+                ux[f, s, r] += sg * xr[f, s, k]
+                uv[f, s, r] += sg * vr[f, s, k]
 
 
-@njit
+@njit(refcount=False)
 def _slab_load(track, st, r, f, with_slab_part):
     """Fastener load per unit length on slab mode r, field f [N/m or N m/m].
 
@@ -184,11 +315,12 @@ def _slab_load(track, st, r, f, with_slab_part):
     return total
 
 
-@njit
+@njit(refcount=False)
 def _newmark_cache(track, st, dt):
     """Inverse effective stiffness K + 4/dt^2 M + 2/dt C of every slab mode (average acceleration)."""
     a0 = 4.0 / (dt * dt)
     a1 = 2.0 / dt
+    inv = st.newmark_inv
     for f in range(3):
         for r in range(track.n_slab_modes):
             k11 = track.slab_k[f, r, 0, 0] + a0 * track.slab_mass[f, 0] + a1 * track.slab_c[f, r, 0, 0]
@@ -196,52 +328,86 @@ def _newmark_cache(track, st, dt):
             k21 = track.slab_k[f, r, 1, 0] + a1 * track.slab_c[f, r, 1, 0]
             k22 = track.slab_k[f, r, 1, 1] + a0 * track.slab_mass[f, 1] + a1 * track.slab_c[f, r, 1, 1]
             det = k11 * k22 - k12 * k21
-            st.newmark_inv[f, r, 0, 0] = k22 / det
-            st.newmark_inv[f, r, 0, 1] = -k12 / det
-            st.newmark_inv[f, r, 1, 0] = -k21 / det
-            st.newmark_inv[f, r, 1, 1] = k11 / det
+            inv[f, 0, 0, r] = k22 / det
+            inv[f, 0, 1, r] = -k12 / det
+            inv[f, 1, 0, r] = -k21 / det
+            inv[f, 1, 1, r] = k11 / det
     st.newmark_dt[0] = dt
 
 
-@njit
+@njit(inline="always")
+def _rail_side_load(track, rail_y, ux, uv, f, r):
+    """The rail-driven part of the fastener load on slab mode r, field f, times the spacing
+    (the sum over both rails of :func:`_slab_load` before its division by a)."""
+    h = track.arm_foot
+    lr2 = track.foot_half_width * track.foot_half_width
+    total = 0.0
+    if f == 0:
+        for s in range(2):
+            total += track.kh * (ux[0, s, r] + h * ux[2, s, r]) + track.ch * (uv[0, s, r] + h * uv[2, s, r])
+    elif f == 1:
+        for s in range(2):
+            total += track.kv * ux[1, s, r] + track.cv * uv[1, s, r]
+    else:
+        for s in range(2):
+            d = rail_y[s]
+            total += track.kv * (d * ux[1, s, r] + lr2 * ux[2, s, r])
+            total += track.cv * (d * uv[1, s, r] + lr2 * uv[2, s, r])
+    return total
+
+
+@njit(fastmath=FAST_SUMS, refcount=False)
+def _slab_newmark_field(track, st, dt, f):
+    """:func:`_slab_newmark` for one field (a loop over the slab modes with no branch inside)."""
+    a0 = 4.0 / (dt * dt)
+    a1 = 2.0 / dt
+    a2 = 4.0 / dt
+    hdt = 0.5 * dt
+    inv_a = 1.0 / track.spacing
+    u, v, acc = st.slab_u, st.slab_v, st.slab_a
+    ux, uv = st.support_x, st.support_v
+    c = track.slab_c_t
+    inv = st.newmark_inv
+    m0 = track.slab_mass[f, 0]
+    m1 = track.slab_mass[f, 1]
+    rail_y = track.rail_y
+    for r in range(track.n_slab_modes):
+        p0 = _rail_side_load(track, rail_y, ux, uv, f, r) * inv_a
+        u0, u1 = u[f, 0, r], u[f, 1, r]
+        v0, v1 = v[f, 0, r], v[f, 1, r]
+        w0, w1 = acc[f, 0, r], acc[f, 1, r]
+        # rhs = F + M (a0 u + a2 v + a) + C (a1 u + v)
+        q0 = a1 * u0 + v0
+        q1 = a1 * u1 + v1
+        rhs0 = p0 + m0 * (a0 * u0 + a2 * v0 + w0)
+        rhs0 += c[f, 0, 0, r] * q0 + c[f, 0, 1, r] * q1
+        rhs1 = m1 * (a0 * u1 + a2 * v1 + w1)
+        rhs1 += c[f, 1, 0, r] * q0 + c[f, 1, 1, r] * q1
+        n0 = inv[f, 0, 0, r] * rhs0 + inv[f, 0, 1, r] * rhs1
+        n1 = inv[f, 1, 0, r] * rhs0 + inv[f, 1, 1, r] * rhs1
+        na0 = a0 * (n0 - u0) - a2 * v0 - w0
+        na1 = a0 * (n1 - u1) - a2 * v1 - w1
+        v[f, 0, r] = v0 + hdt * (w0 + na0)
+        v[f, 1, r] = v1 + hdt * (w1 + na1)
+        u[f, 0, r] = n0
+        u[f, 1, r] = n1
+        acc[f, 0, r] = na0
+        acc[f, 1, r] = na1
+
+
+@njit(refcount=False)
 def _slab_newmark(track, st, dt):
     """Advance slab and supporting layer by one average-acceleration Newmark step (beta = 1/4,
     gamma = 1/2) under the fastener load of the rail state in support_x / support_v, the
     fastener's dependence on the slab itself treated implicitly."""
     if st.newmark_dt[0] != dt:
         _newmark_cache(track, st, dt)
-    a0 = 4.0 / (dt * dt)
-    a1 = 2.0 / dt
-    a2 = 4.0 / dt
-    u, v, acc = st.slab_u, st.slab_v, st.slab_a
-    for f in range(3):
-        m0 = track.slab_mass[f, 0]
-        m1 = track.slab_mass[f, 1]
-        for r in range(track.n_slab_modes):
-            p0 = _slab_load(track, st, r, f, False)
-            u0, u1 = u[f, 0, r], u[f, 1, r]
-            v0, v1 = v[f, 0, r], v[f, 1, r]
-            w0, w1 = acc[f, 0, r], acc[f, 1, r]
-            # rhs = F + M (a0 u + a2 v + a) + C (a1 u + v)
-            q0 = a1 * u0 + v0
-            q1 = a1 * u1 + v1
-            rhs0 = p0 + m0 * (a0 * u0 + a2 * v0 + w0)
-            rhs0 += track.slab_c[f, r, 0, 0] * q0 + track.slab_c[f, r, 0, 1] * q1
-            rhs1 = m1 * (a0 * u1 + a2 * v1 + w1)
-            rhs1 += track.slab_c[f, r, 1, 0] * q0 + track.slab_c[f, r, 1, 1] * q1
-            n0 = st.newmark_inv[f, r, 0, 0] * rhs0 + st.newmark_inv[f, r, 0, 1] * rhs1
-            n1 = st.newmark_inv[f, r, 1, 0] * rhs0 + st.newmark_inv[f, r, 1, 1] * rhs1
-            na0 = a0 * (n0 - u0) - a2 * v0 - w0
-            na1 = a0 * (n1 - u1) - a2 * v1 - w1
-            v[f, 0, r] = v0 + 0.5 * dt * (w0 + na0)
-            v[f, 1, r] = v1 + 0.5 * dt * (w1 + na1)
-            u[f, 0, r] = n0
-            u[f, 1, r] = n1
-            acc[f, 0, r] = na0
-            acc[f, 1, r] = na1
+    _slab_newmark_field(track, st, dt, 0)
+    _slab_newmark_field(track, st, dt, 1)
+    _slab_newmark_field(track, st, dt, 2)
 
 
-@njit
+@njit(refcount=False)
 def _slab_consistent_acceleration(track, st):
     """Slab / supporting layer accelerations from the equations of motion at the current state
     (M a = F - C v - K u), so that a Newmark run starts consistently (second order)."""
@@ -257,21 +423,21 @@ def _slab_consistent_acceleration(track, st):
             st.slab_a[f, 1, r] = r1 / track.slab_mass[f, 1]
 
 
-@njit
+@njit(fastmath=FAST_SUMS, refcount=False)
 def _fastener_forces(track, st):
     """Fastener forces on the rails (eq. 23, energy-consistent form) as DST coefficients."""
     ux, uv = st.support_x, st.support_v
     h = track.arm_foot
     lr2 = track.foot_half_width * track.foot_half_width
     ns = track.n_slab_modes
-    for r in range(track.n_classes):
-        sy = sz = sr = 0.0
-        vy = vz = vr = 0.0
-        if r < ns:
-            sy, sz, sr = st.slab_u[0, 0, r], st.slab_u[1, 0, r], st.slab_u[2, 0, r]
-            vy, vz, vr = st.slab_v[0, 0, r], st.slab_v[1, 0, r], st.slab_v[2, 0, r]
-        for s in range(2):
-            d = track.rail_y[s]
+    fa = st.fastener
+    su, sv = st.slab_u, st.slab_v
+    for s in range(2):
+        d = track.rail_y[s]
+        # classes with a slab mode, then those without (slab at rest)
+        for r in range(ns):
+            sy, sz, sr = su[0, 0, r], su[1, 0, r], su[2, 0, r]
+            vy, vz, vr = sv[0, 0, r], sv[1, 0, r], sv[2, 0, r]
             # relative displacements at the fastener: foot lateral, rail seat vertical, roll
             dy = ux[0, s, r] + h * ux[2, s, r] - sy
             dyv = uv[0, s, r] + h * uv[2, s, r] - vy
@@ -281,55 +447,101 @@ def _fastener_forces(track, st):
             dpv = uv[2, s, r] - vr
             fy = -track.kh * dy - track.ch * dyv
             fz = -track.kv * dz - track.cv * dzv
-            st.fastener[0, s, r] = fy
-            st.fastener[1, s, r] = fz
+            fa[0, s, r] = fy
+            fa[1, s, r] = fz
             # lateral force at the foot, H_ra below the shear centre, plus the vertical pair at +-L_r
-            st.fastener[2, s, r] = h * fy - lr2 * (track.kv * dp + track.cv * dpv)
+            fa[2, s, r] = h * fy - lr2 * (track.kv * dp + track.cv * dpv)
+        for r in range(ns, track.n_classes):
+            dy = ux[0, s, r] + h * ux[2, s, r] - 0.0
+            dyv = uv[0, s, r] + h * uv[2, s, r] - 0.0
+            dz = ux[1, s, r] - 0.0 - d * 0.0
+            dzv = uv[1, s, r] - 0.0 - d * 0.0
+            dp = ux[2, s, r] - 0.0
+            dpv = uv[2, s, r] - 0.0
+            fy = -track.kh * dy - track.ch * dyv
+            fz = -track.kv * dz - track.cv * dzv
+            fa[0, s, r] = fy
+            fa[1, s, r] = fz
+            fa[2, s, r] = h * fy - lr2 * (track.kv * dp + track.cv * dpv)
 
 
-@njit
+@njit(refcount=False)
+def _rail_modal_part(track, st):
+    """rail_a = -omega^2 x - 2 zeta omega v + fastener / (a m): the free and supported rail."""
+    a = track.spacing
+    nm = track.n_modes
+    ra = st.rail_a
+    xr, vr, fa = st.rail_x, st.rail_v, st.fastener
+    w2, damp = track.rail_omega2, track.rail_damp
+    mode_class, mode_sign = track.mode_class, track.mode_sign
+    for f in range(3):
+        coef = 1.0 / track.rail_field_mass[f] / a
+        for s in range(2):
+            if track.classes_identity:
+                for k in range(nm):
+                    acc = -w2[f, k] * xr[f, s, k] - damp[f, k] * vr[f, s, k]
+                    ra[f, s, k] = acc + fa[f, s, k] * coef
+            else:
+                for k in range(nm):
+                    acc = -w2[f, k] * xr[f, s, k] - damp[f, k] * vr[f, s, k]
+                    r = mode_class[k]
+                    if r >= 0:
+                        acc += mode_sign[k] * fa[f, s, r] * coef
+                    ra[f, s, k] = acc
+
+
+@njit(refcount=False)
+def _add_load(ra, sn, g, nm):
+    """ra[k] += g sn[k] for k < nm (one field of one rail, one wheel load)."""
+    for k in range(nm):
+        ra[k] += g * sn[k]
+
+
+@njit(refcount=False)
 def _rail_accelerations(track, st, x_loads, loads):
     """A_{n+1} of every rail mode from modal stiffness, fasteners and wheel loads (eqs. 25-27)."""
-    a = track.spacing
     status = TRACK_OK
-    for f in range(3):
-        inv_m = 1.0 / track.rail_field_mass[f]
-        for s in range(2):
-            for k in range(track.n_modes):
-                acc = -track.rail_omega2[f, k] * st.rail_x[f, s, k] - track.rail_damp[f, k] * st.rail_v[f, s, k]
-                r = track.mode_class[k]
-                if r >= 0:
-                    acc += track.mode_sign[k] * st.fastener[f, s, r] * inv_m / a
-                st.rail_a[f, s, k] = acc
+    nm = track.n_modes
+    ra = st.rail_a
+    _rail_modal_part(track, st)
+    cached = _load_sines(track, st, x_loads)
     scale = 2.0 / track.length
+    load_sin = st.load_sin
+    field_mass = track.rail_field_mass
     for j in range(x_loads.shape[0]):
         xj = x_loads[j]
         if not (xj > 0.0 and xj < track.length):
             status = TRACK_LOAD_OUTSIDE
             continue
-        theta = math.pi * xj / track.length
-        c1 = math.cos(theta)
-        s1 = math.sin(theta)
-        sk = s1
-        ck = c1
+        if cached:
+            sn = load_sin[j]
+            for f in range(3):
+                for s in range(2):
+                    _add_load(ra[f, s], sn, scale * loads[j, s, f] / field_mass[f], nm)
+            continue
         g00 = scale * loads[j, 0, 0] / track.rail_field_mass[0]
         g01 = scale * loads[j, 1, 0] / track.rail_field_mass[0]
         g10 = scale * loads[j, 0, 1] / track.rail_field_mass[1]
         g11 = scale * loads[j, 1, 1] / track.rail_field_mass[1]
         g20 = scale * loads[j, 0, 2] / track.rail_field_mass[2]
         g21 = scale * loads[j, 1, 2] / track.rail_field_mass[2]
-        for k in range(track.n_modes):
-            st.rail_a[0, 0, k] += g00 * sk
-            st.rail_a[0, 1, k] += g01 * sk
-            st.rail_a[1, 0, k] += g10 * sk
-            st.rail_a[1, 1, k] += g11 * sk
-            st.rail_a[2, 0, k] += g20 * sk
-            st.rail_a[2, 1, k] += g21 * sk
+        theta = math.pi * xj / track.length
+        c1 = math.cos(theta)
+        s1 = math.sin(theta)
+        sk = s1
+        ck = c1
+        for k in range(nm):
+            ra[0, 0, k] += g00 * sk
+            ra[0, 1, k] += g01 * sk
+            ra[1, 0, k] += g10 * sk
+            ra[1, 1, k] += g11 * sk
+            ra[2, 0, k] += g20 * sk
+            ra[2, 1, k] += g21 * sk
             sk, ck = sk * c1 + ck * s1, ck * c1 - sk * s1
     return status
 
 
-@njit
+@njit(refcount=False)
 def track_update(track, st, x_loads, loads, dt):
     """Second half of a step: slab / supporting layer to n + 1 (Newmark), fastener forces, and the
     rail modal accelerations A_{n+1}; A_n moves to rail_a_prev.
@@ -356,24 +568,27 @@ def track_update(track, st, x_loads, loads, dt):
         TRACK_OK; TRACK_LOAD_OUTSIDE when a load lies outside the segment (that load is
         ignored); TRACK_NONFINITE when the new accelerations are not finite.
     """
+    ra, rap = st.rail_a, st.rail_a_prev
     for f in range(3):
         for s in range(2):
             for k in range(track.n_modes):
-                st.rail_a_prev[f, s, k] = st.rail_a[f, s, k]
+                rap[f, s, k] = ra[f, s, k]
     _support_projection(track, st)
     if track.has_slab:
         _slab_newmark(track, st, dt)
     _fastener_forces(track, st)
     status = _rail_accelerations(track, st, x_loads, loads)
+    total = 0.0
     for f in range(3):
         for s in range(2):
             for k in range(track.n_modes):
-                if not math.isfinite(st.rail_a[f, s, k]):
-                    return TRACK_NONFINITE
+                total += ra[f, s, k] * 0.0
+    if not math.isfinite(total):
+        return TRACK_NONFINITE
     return status
 
 
-@njit
+@njit(refcount=False)
 def track_start(track, st, x_loads, loads):
     """Accelerations A_n of the rails (A_{n-1} = A_n) and of the slab / supporting layer for the
     current state and loads, without advancing anything: the start of a run from an arbitrary
@@ -539,40 +754,31 @@ def track_static(track, st, x_loads, loads):
 # Moving segment
 
 
-@njit
-def _shift_modes(track, q, n, shift_points, buf):
+@njit(refcount=False)
+def _shift_modes(track, q, n, buf):
     """Replace the amplitudes q[:n] of the modes 1..n by those of the field shifted backwards by
-    ``shift_points`` lattice points (u_new(x) = u_old(x + shift)), zero where it enters at the
-    front; the part leaving at the rear end is dropped."""
-    basis = track.window_basis
-    n_pts = basis.shape[0]
-    for j in range(n_pts):
-        jj = j + shift_points
-        acc = 0.0
-        if jj < n_pts:
-            for k in range(n):
-                acc += basis[jj, k] * q[k]
-        buf[j] = acc
+    one transfer (u_new(x) = u_old(x + window_bays a)): q <- T q with the leading n x n block of
+    the transfer matrix (:func:`~vtsafety.track.model.window_shift_matrix`)."""
+    t_t = track.window_shift
     for k in range(n):
+        buf[k] = q[k]
         q[k] = 0.0
-    for j in range(n_pts - shift_points):
-        u = buf[j]
+    for kp in range(n):
+        c = buf[kp]
         for k in range(n):
-            q[k] += basis[j, k] * u
-    scale = 2.0 / (n_pts + 1)
-    for k in range(n):
-        q[k] *= scale
+            q[k] += c * t_t[kp, k]
 
 
-@njit
+@njit(refcount=False)
 def track_transfer(track, st):
     """Moving segment: carry the whole track state over to the segment shifted forward by
     ``track.window_bays`` fastener bays (the vehicle's track positions drop by that distance).
 
     Every field (rail displacement, velocity, accelerations A_n and A_{n-1}, slab and supporting
-    layer displacement, velocity, acceleration) is sampled on the lattice x_j = j a / P
-    (j = 1..P M - 1), shifted by ``window_bays * P`` points, and projected back onto the modes
-    with the discrete sine transform, which is exact on that lattice:
+    layer displacement, velocity, acceleration) is, in effect, sampled on the lattice
+    x_j = j a / P (j = 1..P M - 1), shifted by ``window_bays * P`` points, and projected back
+    onto the modes with the discrete sine transform, which is exact on that lattice (the
+    composite linear map is the precomputed ``track.window_shift``):
     sum_j sin(k pi j / (P M)) sin(k' pi j / (P M)) = (P M / 2) delta_kk' for k, k' < P M.
     The track entering at the front starts at rest (the far field ahead of the vehicle), the
     stretch leaving at the rear is dropped.  A field that vanishes near both ends and holds
@@ -588,20 +794,20 @@ def track_transfer(track, st):
     """
     if track.window_bays <= 0:
         return TRACK_OK
-    shift = track.window_bays * track.window_points
     buf = st.window_buf
     nm = track.n_modes
     ns = track.n_slab_modes
     for f in range(3):
         for s in range(2):
-            _shift_modes(track, st.rail_x[f, s], nm, shift, buf)
-            _shift_modes(track, st.rail_v[f, s], nm, shift, buf)
-            _shift_modes(track, st.rail_a[f, s], nm, shift, buf)
-            _shift_modes(track, st.rail_a_prev[f, s], nm, shift, buf)
+            _shift_modes(track, st.rail_x[f, s], nm, buf)
+            _shift_modes(track, st.rail_v[f, s], nm, buf)
+            _shift_modes(track, st.rail_a[f, s], nm, buf)
+            _shift_modes(track, st.rail_a_prev[f, s], nm, buf)
             if ns > 0:
-                _shift_modes(track, st.slab_u[f, s], ns, shift, buf)
-                _shift_modes(track, st.slab_v[f, s], ns, shift, buf)
-                _shift_modes(track, st.slab_a[f, s], ns, shift, buf)
+                _shift_modes(track, st.slab_u[f, s], ns, buf)
+                _shift_modes(track, st.slab_v[f, s], ns, buf)
+                _shift_modes(track, st.slab_a[f, s], ns, buf)
+    st.load_n[0] = 0  # the cached mode shapes belong to the old segment positions
     _support_projection(track, st)
     _fastener_forces(track, st)
     for f in range(3):
@@ -702,6 +908,6 @@ def track_energy(track, st):
 
 __all__ = [
     "TRACK_OK", "TRACK_LOAD_OUTSIDE", "TRACK_NONFINITE", "TRACK_SINGULAR", "STATUS_TEXT",
-    "track_positions", "track_predict", "rail_at", "track_update", "track_start", "track_static",
+    "track_positions", "track_predict", "rail_at", "rails_at", "track_update", "track_start", "track_static",
     "slab_at", "fastener_force_at", "track_energy", "track_transfer",
 ]

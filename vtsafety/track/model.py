@@ -79,9 +79,16 @@ class TrackModel(NamedTuple):
     window_points : int
         Sampling points per bay P of the transfer lattice x_j = j a / P, j = 1..P M - 1
         (P M - 1 >= n_modes, so that the lattice determines every mode).
-    window_basis : float64[P M - 1, n_modes]
-        sin((k + 1) pi j / (P M)) on the transfer lattice; shape (0, n_modes) for a fixed
-        segment.
+    window_shift : float64[n_modes, n_modes]
+        Transposed transfer matrix of one moving-segment shift: the new amplitudes are
+        q_new[k] = sum_k' window_shift[k', k] q[k'] (see :func:`window_shift_matrix`); shape
+        (0, 0) for a fixed segment.  Its leading n x n block is the transfer of the first n modes
+        (the slab and supporting layer).
+    classes_identity : int
+        1 when every rail mode is its own support class with sign +1 (n_modes <= N, the
+        default of half the supports): the support projection is then a copy.
+    slab_c_t : float64[3, 2, 2, n_slab_modes]
+        slab_c with the mode index last (contiguous per matrix entry, for the step loop).
     """
 
     length: float
@@ -111,7 +118,9 @@ class TrackModel(NamedTuple):
     slab_c: np.ndarray
     window_bays: int
     window_points: int
-    window_basis: np.ndarray
+    window_shift: np.ndarray
+    classes_identity: int
+    slab_c_t: np.ndarray
 
 
 class TrackState(NamedTuple):
@@ -133,12 +142,20 @@ class TrackState(NamedTuple):
         field 0 lateral force, 1 vertical force, 2 torsional moment about the shear centre [N m].
     support_x, support_v : float64[3, 2, n_classes]
         Scratch: rail displacement / velocity at the supports in the same DST coefficients.
-    newmark_inv : float64[3, n_slab_modes, 2, 2]
-        Cached inverse of the Newmark effective stiffness for ``newmark_dt[0]``.
+    newmark_inv : float64[3, 2, 2, n_slab_modes]
+        Cached inverse of the Newmark effective stiffness for ``newmark_dt[0]`` (matrix entry
+        first, mode last).
     newmark_dt : float64[1]
         Time step the cache belongs to (0: not built yet).
-    window_buf : float64[P M - 1]
-        Scratch of the moving-segment transfer (empty for a fixed segment).
+    window_buf : float64[n_modes]
+        Scratch of the moving-segment transfer and of the mode-shape recurrence.
+    load_x : float64[LOAD_SLOTS]
+        Track positions the cached mode shapes ``load_sin`` belong to.
+    load_n : int64[1]
+        Number of valid entries of ``load_x`` (0: no cache).
+    load_sin : float64[LOAD_SLOTS, n_modes]
+        sin((k + 1) pi x_j / L) at the wheel positions of the current step, computed once by
+        :func:`~vtsafety.track.kernels.rails_at` and reused for the wheel loads.
     """
 
     rail_x: np.ndarray
@@ -154,6 +171,13 @@ class TrackState(NamedTuple):
     newmark_inv: np.ndarray
     newmark_dt: np.ndarray
     window_buf: np.ndarray
+    load_x: np.ndarray
+    load_n: np.ndarray
+    load_sin: np.ndarray
+
+
+LOAD_SLOTS = 8
+"""Wheel positions per step whose mode shapes are cached (more loads are computed directly)."""
 
 
 def _check(params: TrackParams) -> None:
@@ -261,11 +285,12 @@ def build_track(params: TrackParams = TrackParams()) -> TrackModel:
     cls, sign = mode_classes(n_modes, n_sup)
     if window_bays > 0:
         points = n_modes // n_bays + 1  # P M - 1 >= n_modes
-        j = np.arange(1, points * n_bays)
-        basis = np.sin(np.outer(j, np.arange(1, n_modes + 1)) * (math.pi / (points * n_bays)))
+        shift_t = window_shift_matrix(n_modes, n_bays, points, window_bays)
     else:
         points = 0
-        basis = np.zeros((0, n_modes))
+        shift_t = np.zeros((0, 0))
+    identity = int(n_modes <= n_sup and np.array_equal(cls, np.arange(n_modes))
+                   and bool(np.all(sign == 1.0)))
 
     # Slab (layer 0) and supporting layer (layer 1), per unit length.
     ks = np.arange(1, n_slab + 1) * math.pi / length
@@ -357,8 +382,33 @@ def build_track(params: TrackParams = TrackParams()) -> TrackModel:
         slab_c=slab_c[:, : (n_slab if has_slab else 0)].copy(),
         window_bays=int(window_bays),
         window_points=int(points),
-        window_basis=basis,
+        window_shift=shift_t,
+        classes_identity=identity,
+        slab_c_t=np.ascontiguousarray(
+            slab_c[:, : (n_slab if has_slab else 0)].transpose(0, 2, 3, 1)),
     )
+
+
+def window_shift_matrix(n_modes: int, n_bays: int, points: int, shift_bays: int) -> np.ndarray:
+    """Transposed transfer matrix of the moving segment, float64[n_modes, n_modes].
+
+    A field of modes sin(k pi x / L), k = 1..n_modes, is sampled on the lattice x_j = j a / P
+    (j = 1..P M - 1, P = ``points`` per bay, M = ``n_bays``), shifted backwards by
+    ``shift_bays * P`` lattice points (zero entering at the front, the rear part dropped) and
+    projected back with the discrete sine transform, which is exact on that lattice for
+    k < P M.  That map is linear and the same at every transfer:
+    T[k, k'] = 2 / (P M) sum_j B[j, k] B[j + shift, k'] with B[j, k] = sin(k pi j / (P M)).
+    Returned as T transposed; its leading n x n block is T for the first n modes.  The sum is
+    taken by numpy's einsum loop (no BLAS), so the matrix is bit-identical in every process.
+    """
+    total = points * n_bays
+    j = np.arange(1, total)
+    basis = np.sin(np.outer(j, np.arange(1, n_modes + 1)) * (math.pi / total))
+    shift = shift_bays * points
+    kept = basis.shape[0] - shift
+    # T^T[k', k] = scale sum_j B[j + shift, k'] B[j, k]
+    t_t = np.einsum("jp,jk->pk", basis[shift:], basis[:kept], optimize=False)
+    return np.ascontiguousarray(t_t * (2.0 / total))
 
 
 def _window_layout(params: TrackParams) -> tuple[int, int, float]:
@@ -398,9 +448,12 @@ def new_track_state(track: TrackModel) -> TrackState:
         fastener=np.zeros((3, 2, nc)),
         support_x=np.zeros((3, 2, nc)),
         support_v=np.zeros((3, 2, nc)),
-        newmark_inv=np.zeros((3, ns, 2, 2)),
+        newmark_inv=np.zeros((3, 2, 2, ns)),
         newmark_dt=np.zeros(1),
-        window_buf=np.zeros(track.window_basis.shape[0]),
+        window_buf=np.zeros(nm),
+        load_x=np.zeros(LOAD_SLOTS),
+        load_n=np.zeros(1, dtype=np.int64),
+        load_sin=np.zeros((LOAD_SLOTS, nm)),
     )
 
 
@@ -516,6 +569,6 @@ def stable_time_step(track: TrackModel, psi: float = 0.5, phi: float = 0.5) -> f
 
 __all__ = [
     "TrackModel", "TrackState", "build_track", "new_track_state", "stable_time_step",
-    "mode_classes", "zhai_spectral_radius",
+    "mode_classes", "window_shift_matrix", "LOAD_SLOTS", "zhai_spectral_radius",
     "FIELD_LATERAL", "FIELD_VERTICAL", "FIELD_TORSION", "LEFT", "RIGHT", "SLAB", "BASE",
 ]

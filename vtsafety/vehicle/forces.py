@@ -11,7 +11,7 @@ from __future__ import annotations
 from vtsafety._jit import njit
 
 
-@njit
+@njit(refcount=False)
 def _point_motion(X, V, body, ax, ay, az, out, off):
     """Displacement and velocity of an attachment point: out[off:off+3] and out[off+3:off+6]."""
     k = 5 * body
@@ -26,7 +26,7 @@ def _point_motion(X, V, body, ax, ay, az, out, off):
     out[off + 5] = vz + vph * ay - vbe * ax
 
 
-@njit
+@njit(refcount=False)
 def _apply(F, body, ax, ay, az, fx, fy, fz):
     """Add the force (fx, fy, fz) acting at arm a to the generalised forces of a body."""
     k = 5 * body
@@ -38,7 +38,7 @@ def _apply(F, body, ax, ay, az, fx, fy, fz):
     F[k + 4] += ax * fy - ay * fx
 
 
-@njit
+@njit(refcount=False)
 def yaw_damper_law(v, c1, v0, c2):
     """Bilinear anti-yaw damper force [N] at relative velocity v [m/s] (eq. 19 when c2 = 0).
 
@@ -51,7 +51,7 @@ def yaw_damper_law(v, c1, v0, c2):
     return f if v >= 0.0 else -f
 
 
-@njit
+@njit(refcount=False)
 def yaw_damper_velocity(f, c1, v0, c2):
     """Inverse of :func:`yaw_damper_law`: damper velocity [m/s] that carries force f [N].
 
@@ -67,7 +67,7 @@ def yaw_damper_velocity(f, c1, v0, c2):
     return v if f >= 0.0 else -v
 
 
-@njit
+@njit(refcount=False)
 def vehicle_forces(veh, X, V, u_yd, speed, F, udot_yd, work):
     """Generalised forces of gravity and all vehicle-internal elements.
 
