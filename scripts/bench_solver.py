@@ -14,11 +14,13 @@ Real-time factor RTF = simulated time / wall time (the project's target is >= 1,
 bar >= 0.25).  Compilation is excluded (a warm-up run first; the first call says so).
 
     python scripts/bench_solver.py [--json] [--dt 1e-4] [--length 100]
-    python scripts/bench_solver.py --paper [--window 160] [--json]
+    python scripts/bench_solver.py --paper [--window 160,250,400] [--seed 1] [--json]
 
 ``--paper``: only the paper's study layout (100 m lead-in + 1000 m evaluation at 350 km/h,
-CRTS II slab track, table contact), on the fixed segment holding the whole run and on a
-moving segment of ``--window`` metres; the JSON gains a ``paper`` object with both RTFs.
+CRTS II slab track, table contact), on the fixed segment holding the whole run and on moving
+segments of the ``--window`` lengths; prints their RTFs and, per safety index, how far each
+moving segment's history is from the fixed one's (rms difference over the dynamic rms, and
+the relative difference of the extreme); the JSON gains a ``paper`` object with all of it.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ import numpy as np
 
 from vtsafety._jit import njit
 from vtsafety.contact.kernel import wheelset_contact
-from vtsafety.track.kernels import rail_at, track_predict, track_update
+from vtsafety.track.kernels import rails_at, track_predict, track_update
 from vtsafety.vehicle.forces import vehicle_forces
 
 
@@ -62,7 +64,7 @@ def _loop_track(tm, st, x_loads, loads, dt, speed, out, n):
         track_predict(tm, st, dt, 0.5, 0.5)
         for j in range(4):
             x_loads[j] = x0[j] + speed * dt * i
-            rail_at(tm, st, x_loads[j], out)
+        rails_at(tm, st, x_loads, out)
         track_update(tm, st, x_loads, loads, dt)
     return st.rail_x[1, 0, 0]
 
@@ -91,44 +93,61 @@ def _paper(args) -> int:
     from vtsafety.contact import ContactParams, build_contact_model
     from vtsafety.contact.model import GEOMETRY_TABLE
     from vtsafety.dynamics import SolverParams, build_model, run_sample
+    from vtsafety.indices import PAPER_INDICES
     from vtsafety.track import TrackParams
 
     speed = args.speed_kmh / 3.6
     sp = SolverParams(dt=args.dt, lead_in=100.0, ramp_length=20.0, evaluation_length=1000.0)
-    x, irr = _irregularity(sp.lead_in + sp.evaluation_length + 60.0)
+    x, irr = _irregularity(sp.lead_in + sp.evaluation_length + 60.0, seed=args.seed)
     cm = build_contact_model(params=ContactParams(geometry_mode=GEOMETRY_TABLE))
     sim = (sp.lead_in + sp.evaluation_length) / speed
-    cases = {"fixed": TrackParams(),
-             "moving": TrackParams(window_length=args.window, window_step=args.window_step)}
-    results = {"dt": args.dt, "speed": speed, "simulated_s": sim, "paper": {}}
+    windows = [float(w) for w in args.window.split(",") if w.strip()]
+    cases = {"fixed": TrackParams()}
+    for w in windows:
+        cases[f"moving {w:g} m"] = TrackParams(window_length=w, window_step=args.window_step)
+    results = {"dt": args.dt, "speed": speed, "simulated_s": sim, "seed": args.seed, "paper": {}}
     print(f"paper case: {sp.lead_in:g} m lead-in + {sp.evaluation_length:g} m at "
-          f"{args.speed_kmh:g} km/h, slab track, table contact, dt = {args.dt:g} s (one core)",
-          file=sys.stderr)
+          f"{args.speed_kmh:g} km/h, slab track, table contact, dt = {args.dt:g} s (one core), "
+          f"irregularity seed {args.seed}", file=sys.stderr)
     hist = {}
+    channels = None
     for name, tp in cases.items():
         t0 = time.perf_counter()
         short = sp._replace(lead_in=20.0, evaluation_length=5.0)
         run_sample(build_model(contact=cm, track=tp, solver=short), x=x, rail_irregularity=irr,
                    speed=speed)  # warm-up (compile or cache load) on a short run
         model = build_model(contact=cm, track=tp, solver=sp)
+        channels = list(model.channels)
         print(f"  {name}: warm-up {time.perf_counter() - t0:.1f} s", file=sys.stderr)
         res = run_sample(model, x=x, rail_irregularity=irr, speed=speed)
         tm = model.track_model
         hist[name] = res.histories
         results["paper"][name] = {"status": res.status, "wall_s": res.wall_time_s,
                                   "rtf": sim / res.wall_time_s, "segment_m": tm.length,
-                                  "rail_modes": tm.n_modes}
-        print(f"{name:7s} segment {tm.length:7.1f} m, {tm.n_modes:4d} rail modes: status "
+                                  "rail_modes": tm.n_modes,
+                                  "us_per_step": 1e6 * res.wall_time_s * args.dt / sim}
+        print(f"{name:15s} segment {tm.length:7.1f} m, {tm.n_modes:4d} rail modes: status "
               f"{res.status}, wall {res.wall_time_s:6.2f} s for {sim:.2f} s simulated, "
-              f"RTF {sim / res.wall_time_s:5.2f}")
-    if all(r["status"] == 0 for r in results["paper"].values()):
-        ip = slice(0, 8)  # wheel loads P
-        a, b = hist["fixed"][ip], hist["moving"][ip]
-        rms = np.sqrt(np.mean((a - a.mean(axis=1, keepdims=True)) ** 2, axis=1))
-        dev = float(np.max(np.sqrt(np.mean((b - a) ** 2, axis=1)) / rms))
-        results["paper"]["wheel_load_rms_difference"] = dev
-        print(f"moving vs fixed: rms difference of the wheel loads {100 * dev:.2f} % of their "
-              "dynamic rms")
+              f"RTF {sim / res.wall_time_s:5.2f} ({1e6 * res.wall_time_s * args.dt / sim:.1f} us/step)")
+    if all(r["status"] == 0 for r in results["paper"].values()) and windows:
+        # accuracy of the moving segment against the fixed one, per safety index: rms of the
+        # difference over the rms of the fixed run's dynamic part, and the relative difference
+        # of the extreme |value| over the 1000 m
+        idx = [channels.index(n) for n in PAPER_INDICES]
+        ref = hist["fixed"][idx]
+        dyn = np.sqrt(np.mean((ref - ref.mean(axis=1, keepdims=True)) ** 2, axis=1))
+        peak = np.abs(ref).max(axis=1)
+        print("moving vs fixed segment, per index (" + ", ".join(PAPER_INDICES) + "):")
+        for name in cases:
+            if name == "fixed":
+                continue
+            h = hist[name][idx]
+            rms = np.sqrt(np.mean((h - ref) ** 2, axis=1)) / dyn
+            ext = np.abs(np.abs(h).max(axis=1) - peak) / peak
+            results["paper"][name]["index_rms_difference"] = dict(zip(PAPER_INDICES, rms.tolist()))
+            results["paper"][name]["index_extreme_difference"] = dict(zip(PAPER_INDICES, ext.tolist()))
+            print(f"  {name:15s} rms diff / dynamic rms: " + " ".join(f"{v:6.4f}" for v in rms))
+            print(f"  {'':15s} extreme rel. diff:      " + " ".join(f"{v:6.4f}" for v in ext))
     if args.json:
         print(json.dumps(results))
     return 0
@@ -142,7 +161,9 @@ def main(argv=None) -> int:
     ap.add_argument("--speed-kmh", type=float, default=350.0)
     ap.add_argument("--paper", action="store_true",
                     help="paper case only: 1100 m at 350 km/h on slab track, fixed vs moving segment")
-    ap.add_argument("--window", type=float, default=160.0, help="moving segment length [m]")
+    ap.add_argument("--window", default="250",
+                    help="moving segment length(s) [m], comma-separated (with --paper)")
+    ap.add_argument("--seed", type=int, default=1, help="irregularity sample seed (with --paper)")
     ap.add_argument("--window-step", type=float, default=10.0, help="moving segment transfer step [m]")
     args = ap.parse_args(argv)
     if args.paper:
@@ -219,7 +240,7 @@ def main(argv=None) -> int:
         loads = np.zeros((4, 2, 4))
         loads[:, :, 1] = -57e3
         track_static(tm, st, x_loads, loads)
-        out = np.zeros((2, 6))
+        out = np.zeros((4, 2, 6))
         _loop_track(tm, st, x_loads.copy(), loads, args.dt, speed, out, 10)
         nt = n // 4
         t = _time_call(lambda: _loop_track(tm, st, x_loads.copy(), loads, args.dt, speed, out, nt))

@@ -18,7 +18,7 @@ irregularity: {wavelength_min: 2, wavelength_max: 40, frequencies: 512}
 sampling: {method: sobol, points: 4, seed: 21, probability_accuracy: 0.2}
 operation: {speeds: [250 km/h, 350 km/h]}
 solver: {lead_in: 10, evaluation_length: 15, output_spacing: 0.5}
-track: {end_margin: 30}
+track: {end_margin: 30, window_length: 0 m}
 """
 
 
@@ -69,7 +69,7 @@ def test_bit_identical_across_jobs_and_resume(tmp_path):
 @pytest.mark.timeout(600)
 def test_moving_track_segment_end_to_end(tmp_path):
     # the moving segment through the whole simulate path: ok, and identical for any worker count
-    text = SCENARIO.replace("track: {end_margin: 30}", "track: {end_margin: 30, window_length: 80, window_step: 5}")
+    text = SCENARIO.replace("track: {end_margin: 30, window_length: 0 m}", "track: {end_margin: 30, window_length: 80, window_step: 5}")
     text = text.replace("evaluation_length: 15", "evaluation_length: 60")
     write_samples(create_sample_set(scenario_from_text(text)), tmp_path / "s.h5")
     one = simulate_file(tmp_path / "s.h5", tmp_path / "h1.h5", only="0,1", jobs=1)

@@ -267,11 +267,13 @@ class Track(Section):
     )
     slab_modes: int = Field(0, description="Slab/supporting-layer modes per field; 0 = as many as the rail couples to [-]", ge=0, le=20000)
     window_length: Length = Field(
-        0.0, description=(
+        250.0, description=(
             "Length of a moving track segment that follows the vehicle, its state shifted forward by whole "
             "fastener bays every window_step (cost per step independent of the run length); 0 = one fixed "
-            "segment holding the whole run.  With the default rail modes use >= 250 m to stay as close to a "
-            "long segment as the fixed one (tests/test_track_window_coupled.py) [m]"
+            "segment holding the whole run (about 4x slower on the paper's 1100 m run).  With the default "
+            "rail modes the truncation ripple grows like 1/length: at 250 m the safety-index histories "
+            "differ from a long fixed segment by <= 4.3 % of their dynamic rms (load reduction; <= 0.7 % "
+            "for the others) and their extremes by <= 0.9 % (scripts/bench_solver.py --paper) [m]"
         ), ge=0.0, le=5000.0,
     )
     window_step: Length = Field(
