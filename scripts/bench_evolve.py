@@ -4,7 +4,9 @@ Synthetic band-limited random histories (sums of 40 random-phase cosines, wavele
 0.25 m output spacing) are written to a histories file and evolved by PDEM with the default
 settings (superbee, 256 nodes, CFL 0.9).  Prints the wall time split into reading, GDEE and
 writing, and with ``--json`` one JSON line.  Compilation is done (or loaded from the cache)
-before timing and reported separately.
+before timing and reported separately.  Then ``vts evolve`` runs on the same file in a fresh
+process, whose peak resident memory is the figure for the command (the benchmark process
+itself holds the synthetic histories).
 
     python scripts/bench_evolve.py [--points 1000] [--steps 2000] [--jobs 1] [--grid 256] [--json]
 """
@@ -13,6 +15,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -74,18 +78,32 @@ def main() -> None:
                                     pdf_every=args.pdf_every)  # fmt: skip
         total_s = time.perf_counter() - t2
         size = (Path(tmp) / "evolution.h5").stat().st_size
+        del h, res
+        cmd = [sys.executable, "-m", "vtsafety.cli.main", "evolve", str(src), "-o",
+               str(Path(tmp) / "cli.h5"), "--jobs", str(args.jobs), "--grid", str(args.grid),
+               "--pdf-every", str(args.pdf_every), "-q"]  # fmt: skip
+        t3 = time.perf_counter()
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL)
+        _, status, usage = os.wait4(proc.pid, 0)
+        cli_s = time.perf_counter() - t3
+        cli_rc = os.waitstatus_to_exitcode(status)
+        cli_rss = usage.ru_maxrss / 1024.0  # KiB on Linux
     result = {
         "points": args.points, "steps": args.steps, "indices": 7, "grid": args.grid, "jobs": args.jobs,
         "compile_or_cache_load_s": round(compile_s, 3), "gdee_only_s": round(gdee_s, 3),
         "evolve_file_s": round(total_s, 3), "other_s": round(total_s - gdee_s / max(1, min(args.jobs, 7)), 3),
         "substeps": substeps, "ns_per_substep_point": round(1e9 * gdee_s / max(substeps, 1), 1),
         "output_mb": round(size / 2**20, 1), "min_mass": summary.min_mass,
+        "input_mb": round(args.points * 7 * args.steps * 8 / 2**20, 1),
+        "cli_wall_s": round(cli_s, 3), "cli_rc": cli_rc, "cli_peak_rss_mib": round(cli_rss, 1),
     }  # fmt: skip
     print(f"evolve {args.points} points x {args.steps} steps x 7 indices, grid {args.grid}, jobs {args.jobs}")
     print(f"  kernels compile/cache load {compile_s:.2f} s (not in the times below)")
     print(f"  GDEE alone (7 indices, serial): {gdee_s:.2f} s, {substeps} substeps, {result['ns_per_substep_point']} ns/substep")
     print(f"  evolve_file total: {total_s:.2f} s (GDEE + extreme value + statistics + read/write), output {result['output_mb']} MB")
     print(f"  min PDF mass {summary.min_mass:.6f}")
+    print(f"  vts evolve in a fresh process: {cli_s:.2f} s (rc {cli_rc}), peak RSS {cli_rss:.0f} MiB "
+          f"for {result['input_mb']} MB of index histories")
     if args.json:
         print(json.dumps(result))
     _ = t0

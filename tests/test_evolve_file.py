@@ -145,3 +145,34 @@ def test_results_do_not_depend_on_jobs(tmp_path):
         da, db = load_index(tmp_path / "a.h5", name), load_index(tmp_path / "b.h5", name)
         np.testing.assert_array_equal(da["pdf"], db["pdf"])
         np.testing.assert_array_equal(da["extreme_cdf"], db["extreme_cdf"])
+
+
+def test_each_speed_is_evolved_on_its_own(tmp_path):
+    # evolve_file works one (speed, index) at a time; a speed's results must equal those of a
+    # file holding only that speed, and a speed with no usable sample stays NaN in every
+    # result (only the file's fill value, nothing computed) while the others are complete
+    h = _histories(seed=5, n_speed=3, n_point=80)
+    h[2, 7, 4, 30] = np.nan  # non-finite in one channel only: the sample is dropped everywhere
+    status = np.ones((3, 80), dtype=np.int8)
+    status[1] = 2  # every sample of the middle speed failed
+    speeds = [70.0, 80.0, 90.0]
+    summary = evolve_file(_write(tmp_path / "all.h5", h, status=status, speeds=speeds),
+                          tmp_path / "e_all.h5", grid=64, jobs=2)
+    assert summary.points_used == [80, 0, 79]
+    for s in (0, 2):
+        keep = np.arange(80) if s == 0 else np.setdiff1d(np.arange(80), [7])
+        alone = _write(tmp_path / f"s{s}.h5", h[s : s + 1, keep], speeds=[speeds[s]])
+        evolve_file(alone, tmp_path / f"e{s}.h5", grid=64)
+        for name in ("load_reduction_left", "wheelset_lateral_force"):
+            da, db = load_index(tmp_path / "e_all.h5", name), load_index(tmp_path / f"e{s}.h5", name)
+            for key in ("pdf", "mean", "reliability", "extreme_cdf", "first_passage_reliability"):
+                if s == 0:  # same points, same probabilities: the same numbers
+                    np.testing.assert_array_equal(da[key][s], db[key][0], err_msg=f"{s}/{name}/{key}")
+                else:  # P_k renormalised from 80 or given for 79 points: last-bit differences
+                    np.testing.assert_allclose(da[key][s], db[key][0], rtol=1e-12, atol=1e-12,
+                                               err_msg=f"{s}/{name}/{key}")
+    for name in summary.indices:
+        d = load_index(tmp_path / "e_all.h5", name)
+        for key in ("pdf", "mean", "reliability", "extreme_pdf", "first_passage_reliability"):
+            assert np.all(np.isnan(d[key][1])), f"{name}/{key}"
+        assert d["substeps"][1] == 0

@@ -287,6 +287,21 @@ def _pdf_rows(n_pos: int, pdf_rows) -> np.ndarray:
     return rows
 
 
+def _max_courant(h: np.ndarray, cfl: float, dx: float) -> float:
+    """Largest Courant number of the GDEE substeps |dX| / (m dx), m = ceil(|dX| / (cfl dx)),
+    over all points and intervals (in blocks of CHUNK_POINTS rows, to bound the temporaries)."""
+    best = 0.0
+    for c0 in range(0, h.shape[0], CHUNK_POINTS):
+        steps = np.abs(np.diff(h[c0 : c0 + CHUNK_POINTS], axis=1))
+        if steps.size == 0:
+            continue
+        with np.errstate(invalid="ignore", divide="ignore"):
+            m = np.ceil(steps / (cfl * dx))
+            cour = np.where(m > 0, steps / (np.maximum(m, 1) * dx), 0.0)
+        best = max(best, float(np.nanmax(cour)))
+    return best
+
+
 def evolve_index(
     histories: np.ndarray,
     probability: np.ndarray,
@@ -376,10 +391,7 @@ def evolve_index(
         fp = _first_passage_from_cdf(
             lambda b: statistics.cdf_at(e_pdf, extreme_grid.x_first, extreme_grid.dx, b), limit
         )
-        steps = np.abs(np.diff(h, axis=1))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            m = np.ceil(steps / (settings.cfl * grid.dx))
-            cour = np.where(m > 0, steps / (np.maximum(m, 1) * grid.dx), 0.0)
+        max_courant = _max_courant(h, settings.cfl, grid.dx)
         return IndexEvolution(
             method="pdem", grid=grid, pdf_rows=rows, pdf=pdf, cdf=cdf, mass=mass, mean=mean,
             std=std, quantile_upper=q_up, quantile_lower=q_lo, reliability=rel,
@@ -387,7 +399,7 @@ def evolve_index(
             extreme_grid=extreme_grid, extreme_pdf=e_pdf, extreme_cdf=e_cdf, extreme_mass=e_mass,
             extreme_quantile=e_q, first_passage=fp, first_passage_low=math.nan,
             first_passage_high=math.nan, cdf_band=math.nan, n_eff=n_eff,
-            max_courant=float(np.nanmax(cour)) if cour.size else 0.0,
+            max_courant=max_courant,
             substeps=int(res.substeps.sum() + ext.substeps.sum()),
             point_status=np.maximum(res.status, ext.status),
         )  # fmt: skip

@@ -4,6 +4,11 @@ Reads a histories file (layout fixed by ``vts simulate``), excludes failed sampl
 probability renormalised, runs :func:`vtsafety.pdem.evolution.evolve_index` for every selected
 index and speed (threads: the kernels release the GIL), and writes ``evolution.h5`` as documented
 in ``docs/evolution-format.md``.
+
+Memory is bounded by one index at one speed per worker, whatever the number of indices and
+speeds: a first pass reads the histories in batches to find the usable samples, then each
+(speed, index) task reads its one channel, is evolved and written, and only a few scalars of it
+are kept.
 """
 
 from __future__ import annotations
@@ -329,98 +334,107 @@ def evolve_file(
         n_s, n_p = inp.speed.size, inp.point.size
         used = np.zeros((n_s, n_p), dtype=np.int8)
         lost = np.zeros(n_s)
-        data: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
-        ds_h, ds_max, ds_min = f["histories"], f["extreme_max"], f["extreme_min"]
-        for s in range(n_s):
-            ok = inp.status[s] == STATUS_OK
-            idx = np.flatnonzero(ok)
-            block = np.empty((idx.size, len(chan), inp.position.size))
-            for b0 in range(0, idx.size, 256):
-                sel = idx[b0 : b0 + 256]
-                part = ds_h[s, sel[0] : sel[-1] + 1]
-                block[b0 : b0 + sel.size] = part[sel - sel[0]][:, chan, :]
-            emax = ds_max[s][:, chan][idx]
-            emin = ds_min[s][:, chan][idx]
-            finite = np.all(np.isfinite(block), axis=(1, 2))
-            if not np.all(finite):
-                say(f"speed {inp.speed[s] * 3.6:g} km/h: {int((~finite).sum())} sample(s) marked ok hold "
+        ds_h = f["histories"]
+        # pass 1, per speed: which samples are usable (status ok and finite in every selected
+        # channel), their renormalised probabilities and extremes; only one batch of histories
+        # is held at a time
+        speeds = [_scan_speed(ds_h, f["extreme_max"], f["extreme_min"], s, inp, chan) for s in range(n_s)]
+        for s, sp in enumerate(speeds):
+            if sp.n_nonfinite:
+                say(f"speed {inp.speed[s] * 3.6:g} km/h: {sp.n_nonfinite} sample(s) marked ok hold "
                     "non-finite histories; excluded")  # fmt: skip
-            idx, block, emax, emin = idx[finite], block[finite], emax[finite], emin[finite]
-            # extremes missing for a sample: take them from its history
-            bad = ~np.isfinite(emax)
-            emax[bad] = block.max(axis=2)[bad]
-            bad = ~np.isfinite(emin)
-            emin[bad] = block.min(axis=2)[bad]
-            used[s, idx] = 1
+            used[s, sp.idx] = 1
             total = float(inp.probability.sum())
-            kept = float(inp.probability[idx].sum())
+            kept = float(inp.probability[sp.idx].sum())
             lost[s] = 1.0 - kept / total if total > 0 else 1.0
-            n_ex = n_p - idx.size
+            n_ex = n_p - sp.idx.size
             if n_ex:
                 reasons = sorted({str(r) for r in inp.status_reason[s][used[s] == 0] if str(r)})
                 extra = f" ({'; '.join(reasons[:3])}{'; ...' if len(reasons) > 3 else ''})" if reasons else ""
                 say(f"speed {inp.speed[s] * 3.6:g} km/h: {n_ex} of {n_p} sample(s) excluded, probability "
                     f"mass lost {lost[s]:.4g}, remaining probabilities renormalised{extra}")  # fmt: skip
-            prob = inp.probability[idx] / kept if kept > 0 else inp.probability[idx]
-            data.append((block, prob, emax, emin))
+            sp.prob = inp.probability[sp.idx] / kept if kept > 0 else inp.probability[sp.idx]
 
-    if all(d[0].shape[0] == 0 for d in data):
-        raise StoreError(f"{histories_path}: no successful sample to evolve")
-    if use == "pdem":
-        dt = _warm_up()
-        if dt > 0.5:
-            say(f"compiled the GDEE kernels in {dt:.1f} s (cached for later runs)")
+        if all(sp.idx.size == 0 for sp in speeds):
+            raise StoreError(f"{histories_path}: no successful sample to evolve")
+        if use == "pdem":
+            dt = _warm_up()
+            if dt > 0.5:
+                say(f"compiled the GDEE kernels in {dt:.1f} s (cached for later runs)")
 
-    tasks = [(s, i) for s in range(len(data)) for i in range(len(names)) if data[s][0].shape[0] > 0]
-    total_work = sum(data[s][0].shape[0] for s, _ in tasks)
-    done = [0]
-    lock = threading.Lock()
+        tasks = [(s, i) for s in range(n_s) for i in range(len(names)) if speeds[s].idx.size > 0]
+        total_work = sum(speeds[s].idx.size for s, _ in tasks)
+        done = [0]
+        lock = threading.Lock()
 
-    def advance(n: int) -> None:
-        if progress is None:
-            return
-        with lock:
-            done[0] += n
-            progress(done[0], total_work, "evolving")
+        def advance(n: int) -> None:
+            if progress is None:
+                return
+            with lock:
+                done[0] += n
+                progress(done[0], total_work, "evolving")
 
-    def run(task):
-        s, i = task
-        block, prob, emax, emin = data[s]
-        ev = evolve_index(
-            block[:, i, :], prob, emax[:, i], emin[:, i], limit=chan_limits[i], levels=levels_arr,
-            settings=settings, method=use, pdf_rows=rows, confidence=confidence,
-            progress=advance if use == "pdem" else None,
-        )  # fmt: skip
-        if use == "mc":
-            advance(block.shape[0])
-        return ev
+        def run(task, block):
+            s, i = task
+            sp = speeds[s]
+            ev = evolve_index(
+                block, sp.prob, sp.emax[:, i], sp.emin[:, i], limit=chan_limits[i], levels=levels_arr,
+                settings=settings, method=use, pdf_rows=rows, confidence=confidence,
+                progress=advance if use == "pdem" else None,
+            )  # fmt: skip
+            if use == "mc":
+                advance(block.shape[0])
+            return ev
 
-    results: dict[tuple[int, int], IndexEvolution] = {}
-    if progress is not None:
-        progress(0, total_work, "evolving")
-    if jobs == 1 or len(tasks) == 1:
-        for t in tasks:
-            results[t] = run(t)
-    else:
-        with cf.ThreadPoolExecutor(max_workers=jobs) as pool:
-            futures = {pool.submit(run, t): t for t in tasks}
-            for fut in cf.as_completed(futures):
-                results[futures[fut]] = fut.result()
+        summary: dict[tuple[int, int], tuple[float, float, float, float, int]] = {}
+        if progress is not None:
+            progress(0, total_work, "evolving")
+        # pass 2, per index and speed: read that channel, evolve, write, forget.  The file
+        # layer (HDF5 reads and writes) stays in this thread; workers only compute, and at most
+        # ``jobs`` blocks are held at a time.
+        with atomic_output(output_path, force=force) as out:
+            writer = _EvolutionWriter(out, inp, names, chan, chan_limits, use, settings, levels_arr,
+                                      rows, confidence, used, lost, n_s)  # fmt: skip
 
-    _write(output_path, force, inp, names, chan, chan_limits, use, settings, levels_arr, rows,
-           confidence, used, lost, results, len(data))  # fmt: skip
+            def store(task, ev):
+                writer.write(task, ev)
+                rel = ev.reliability
+                fin = np.any(np.isfinite(rel))
+                summary[task] = (float(np.nanmin(rel)) if fin else math.nan,
+                                 float(np.nanmax(rel)) if fin else math.nan,
+                                 float(ev.first_passage), float(np.min(ev.mass)), int(ev.substeps))
+
+            def load(task):
+                s, i = task
+                return _read_channel(ds_h, s, speeds[s].idx, chan[i], inp.position.size)
+
+            if jobs == 1 or len(tasks) == 1:
+                for t in tasks:
+                    store(t, run(t, load(t)))
+            else:
+                with cf.ThreadPoolExecutor(max_workers=jobs) as pool:
+                    pending: dict[cf.Future, tuple[int, int]] = {}
+                    queue = list(tasks)
+                    while queue or pending:
+                        while queue and len(pending) < jobs:
+                            t = queue.pop(0)
+                            pending[pool.submit(run, t, load(t))] = t
+                        finished, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                        for fut in finished:
+                            store(pending.pop(fut), fut.result())
+            writer.finish(summary)
 
     rel_min = {n: [math.nan] * n_s for n in names}
     rel_max = {n: [math.nan] * n_s for n in names}
     fpr = {n: [math.nan] * n_s for n in names}
     min_mass = 1.0
     substeps = 0
-    for (s, i), ev in results.items():
-        rel_min[names[i]][s] = float(np.nanmin(ev.reliability)) if np.any(np.isfinite(ev.reliability)) else math.nan
-        rel_max[names[i]][s] = float(np.nanmax(ev.reliability)) if np.any(np.isfinite(ev.reliability)) else math.nan
-        fpr[names[i]][s] = ev.first_passage
-        min_mass = min(min_mass, float(np.min(ev.mass)))
-        substeps += ev.substeps
+    for (s, i), (r_min, r_max, fp, mass, sub) in summary.items():
+        rel_min[names[i]][s] = r_min
+        rel_max[names[i]][s] = r_max
+        fpr[names[i]][s] = fp
+        min_mass = min(min_mass, mass)
+        substeps += sub
     return EvolveSummary(
         output=output_path, method=use, indices=names, speeds=[float(v) for v in inp.speed],
         probability_lost=[float(v) for v in lost], points_used=[int(v) for v in used.sum(axis=1)],
@@ -428,6 +442,57 @@ def evolve_file(
         reliability_max=rel_max, first_passage=fpr, min_mass=min_mass, substeps=substeps,
         elapsed_s=time.perf_counter() - t_start,
     )  # fmt: skip
+
+
+#: samples per read of the histories dataset (bounds the memory of a read)
+READ_BATCH = 256
+
+
+@dataclasses.dataclass
+class _SpeedInput:
+    """Usable samples of one speed: point numbers, their extremes per selected channel."""
+
+    idx: np.ndarray  # int64[n_ok] sample numbers used
+    emax: np.ndarray  # float64[n_ok, n_chan]
+    emin: np.ndarray  # float64[n_ok, n_chan]
+    n_nonfinite: int  # samples marked ok but holding non-finite histories
+    prob: np.ndarray | None = None  # float64[n_ok], renormalised
+
+
+def _scan_speed(ds_h, ds_max, ds_min, s: int, inp: HistoriesInput, chan: list[int]) -> _SpeedInput:
+    """Usable samples of speed s: status ok and finite histories in every selected channel;
+    missing extremes taken from the history.  Reads the histories in batches of READ_BATCH."""
+    idx = np.flatnonzero(inp.status[s] == STATUS_OK)
+    n = idx.size
+    finite = np.ones(n, dtype=bool)
+    hmax = np.empty((n, len(chan)))
+    hmin = np.empty((n, len(chan)))
+    for b0 in range(0, n, READ_BATCH):
+        sel = idx[b0 : b0 + READ_BATCH]
+        for j, c in enumerate(chan):  # one channel at a time: the file may hold many more
+            part = ds_h[s, sel[0] : sel[-1] + 1, c, :][sel - sel[0]]
+            finite[b0 : b0 + sel.size] &= np.all(np.isfinite(part), axis=1)
+            with np.errstate(invalid="ignore"):
+                hmax[b0 : b0 + sel.size, j] = part.max(axis=1)
+                hmin[b0 : b0 + sel.size, j] = part.min(axis=1)
+    emax = ds_max[s][:, chan][idx]
+    emin = ds_min[s][:, chan][idx]
+    bad = ~np.isfinite(emax)
+    emax[bad] = hmax[bad]
+    bad = ~np.isfinite(emin)
+    emin[bad] = hmin[bad]
+    return _SpeedInput(idx=idx[finite], emax=emax[finite], emin=emin[finite],
+                       n_nonfinite=int((~finite).sum()))  # fmt: skip
+
+
+def _read_channel(ds_h, s: int, idx: np.ndarray, c: int, n_x: int) -> np.ndarray:
+    """float64[idx.size, n_x]: channel c of the samples idx at speed s, read in batches."""
+    block = np.empty((idx.size, n_x))
+    for b0 in range(0, idx.size, READ_BATCH):
+        sel = idx[b0 : b0 + READ_BATCH]
+        part = ds_h[s, sel[0] : sel[-1] + 1, c, :]
+        block[b0 : b0 + sel.size] = part[sel - sel[0]]
+    return block
 
 
 _EXTREME_DEF = {
@@ -439,11 +504,16 @@ _EXTREME_DEF = {
 }
 
 
-def _write(output_path, force, inp: HistoriesInput, names, chan, chan_limits, method, settings,
-           levels, rows, confidence, used, lost, results, n_speed) -> None:  # fmt: skip
-    n_s, n_x, n_l, n_g = n_speed, inp.position.size, levels.size, settings.n_grid
-    nan = np.nan
-    with atomic_output(output_path, force=force) as out:
+class _EvolutionWriter:
+    """Writes evolution.h5 into an open (partial) file: the layout first, with every result
+    NaN, then each index and speed as it is computed, then the root tables."""
+
+    def __init__(self, out, inp: HistoriesInput, names, chan, chan_limits, method, settings,
+                 levels, rows, confidence, used, lost, n_speed) -> None:  # fmt: skip
+        self.out = out
+        self.names = names
+        n_s, n_l, n_g = n_speed, levels.size, settings.n_grid
+        self.n_s = n_s
         write_provenance(out, kind="evolution", scenario_yaml=inp.scenario_yaml, seed=inp.attrs.get("seed"))
         a = out.attrs
         a["method"] = method
@@ -490,21 +560,7 @@ def _write(output_path, force, inp: HistoriesInput, names, chan, chan_limits, me
         add_dataset(out, "limit_upper", np.array([lim.upper for lim in chan_limits]), units="index unit",
                     dims=("index",), description="Upper limit, or |X| bound for absolute (NaN = none)")  # fmt: skip
 
-        tab_min = np.full((n_s, len(names)), nan)
-        tab_max = np.full((n_s, len(names)), nan)
-        tab_fp = np.full((n_s, len(names)), nan)
-        for (s, i), ev in results.items():
-            if np.any(np.isfinite(ev.reliability)):
-                tab_min[s, i] = np.nanmin(ev.reliability)
-                tab_max[s, i] = np.nanmax(ev.reliability)
-            tab_fp[s, i] = ev.first_passage
-        add_dataset(out, "reliability_min", tab_min, units="1", dims=("speed", "index"),
-                    description="Minimum over the positions of the instantaneous reliability (paper Table 3)")  # fmt: skip
-        add_dataset(out, "reliability_max", tab_max, units="1", dims=("speed", "index"),
-                    description="Maximum over the positions of the instantaneous reliability (paper Table 3)")  # fmt: skip
-        add_dataset(out, "first_passage_reliability", tab_fp, units="1", dims=("speed", "index"),
-                    description="P(index within its limit over the whole evaluation window), from the extreme-value distribution")  # fmt: skip
-
+        self.groups = []
         grp_all = out.create_group("indices")
         for i, name in enumerate(names):
             c = chan[i]
@@ -519,50 +575,6 @@ def _write(output_path, force, inp: HistoriesInput, names, chan, chan_limits, me
             g.attrs["limit_upper"] = lim.upper
             g.attrs["extreme_definition"] = _EXTREME_DEF[lim.kind]
             g.attrs["extreme_units"] = wunit
-            arr = {
-                "x": np.full((n_s, n_g), nan), "pdf": np.full((n_s, rows.size, n_g), nan),
-                "cdf": np.full((n_s, rows.size, n_g), nan), "mass": np.full((n_s, n_x), nan),
-                "mean": np.full((n_s, n_x), nan), "std": np.full((n_s, n_x), nan),
-                "quantile_upper": np.full((n_s, n_l, n_x), nan), "quantile_lower": np.full((n_s, n_l, n_x), nan),
-                "reliability": np.full((n_s, n_x), nan), "reliability_low": np.full((n_s, n_x), nan),
-                "reliability_high": np.full((n_s, n_x), nan), "reliability_min": np.full(n_s, nan),
-                "reliability_max": np.full(n_s, nan), "extreme_x": np.full((n_s, n_g), nan),
-                "extreme_pdf": np.full((n_s, n_g), nan), "extreme_cdf": np.full((n_s, n_g), nan),
-                "extreme_mass": np.full(n_s, nan), "extreme_quantile": np.full((n_s, n_l), nan),
-                "first_passage_reliability": np.full(n_s, nan), "first_passage_low": np.full(n_s, nan),
-                "first_passage_high": np.full(n_s, nan), "cdf_band": np.full(n_s, nan),
-                "n_eff": np.full(n_s, nan), "max_courant": np.full(n_s, nan),
-                "substeps": np.zeros(n_s, dtype=np.int64),
-            }  # fmt: skip
-            for s in range(n_s):
-                ev = results.get((s, i))
-                if ev is None:
-                    continue
-                arr["x"][s] = ev.grid.nodes
-                arr["pdf"][s] = ev.pdf
-                arr["cdf"][s] = ev.cdf
-                arr["mass"][s] = ev.mass
-                arr["mean"][s] = ev.mean
-                arr["std"][s] = ev.std
-                arr["quantile_upper"][s] = ev.quantile_upper
-                arr["quantile_lower"][s] = ev.quantile_lower
-                arr["reliability"][s] = ev.reliability
-                arr["reliability_low"][s] = ev.reliability_low
-                arr["reliability_high"][s] = ev.reliability_high
-                arr["reliability_min"][s] = tab_min[s, i]
-                arr["reliability_max"][s] = tab_max[s, i]
-                arr["extreme_x"][s] = ev.extreme_grid.nodes
-                arr["extreme_pdf"][s] = ev.extreme_pdf
-                arr["extreme_cdf"][s] = ev.extreme_cdf
-                arr["extreme_mass"][s] = ev.extreme_mass
-                arr["extreme_quantile"][s] = ev.extreme_quantile
-                arr["first_passage_reliability"][s] = ev.first_passage
-                arr["first_passage_low"][s] = ev.first_passage_low
-                arr["first_passage_high"][s] = ev.first_passage_high
-                arr["cdf_band"][s] = ev.cdf_band
-                arr["n_eff"][s] = ev.n_eff
-                arr["max_courant"][s] = ev.max_courant
-                arr["substeps"][s] = ev.substeps
             inv = f"1/({unit})" if unit not in ("", "1") else "1"
             winv = f"1/({wunit})" if wunit not in ("", "1") else "1"
             spec = [
@@ -592,10 +604,66 @@ def _write(output_path, force, inp: HistoriesInput, names, chan, chan_limits, me
                 ("max_courant", "1", ("speed",), "Largest Courant number used by the GDEE (0 for Monte Carlo)", None),
                 ("substeps", "1", ("speed",), "GDEE substeps summed over the points (0 for Monte Carlo)", None),
             ]  # fmt: skip
+            n_x, n_r = inp.position.size, rows.size
+            shapes = {
+                "x": (n_s, n_g), "pdf": (n_s, n_r, n_g), "cdf": (n_s, n_r, n_g), "mass": (n_s, n_x),
+                "mean": (n_s, n_x), "std": (n_s, n_x), "quantile_upper": (n_s, n_l, n_x),
+                "quantile_lower": (n_s, n_l, n_x), "reliability": (n_s, n_x),
+                "reliability_low": (n_s, n_x), "reliability_high": (n_s, n_x),
+                "reliability_min": (n_s,), "reliability_max": (n_s,), "extreme_x": (n_s, n_g),
+                "extreme_pdf": (n_s, n_g), "extreme_cdf": (n_s, n_g), "extreme_mass": (n_s,),
+                "extreme_quantile": (n_s, n_l), "first_passage_reliability": (n_s,),
+                "first_passage_low": (n_s,), "first_passage_high": (n_s,), "cdf_band": (n_s,),
+                "n_eff": (n_s,), "max_courant": (n_s,), "substeps": (n_s,),
+            }  # fmt: skip
+            ds = {}
             for key, u, dims, desc, comp in spec:
-                data = arr[key]
-                chunks = (1, min(rows.size, 64), n_g) if key in ("pdf", "cdf") else None
-                add_dataset(g, key, data, units=u, dims=dims, description=desc, compression=comp, chunks=chunks)
+                integer = key == "substeps"
+                chunks = (1, min(n_r, 64), n_g) if key in ("pdf", "cdf") else None
+                ds[key] = add_dataset(
+                    g, key, units=u, dims=dims, description=desc, compression=comp, chunks=chunks,
+                    shape=shapes[key], dtype=np.int64 if integer else np.float64,
+                    fillvalue=0 if integer else np.nan,
+                )  # fmt: skip
+            self.groups.append(ds)
+
+    def write(self, task: tuple[int, int], ev: IndexEvolution) -> None:
+        """Store the results of index i at speed s."""
+        s, i = task
+        ds = self.groups[i]
+        fin = np.any(np.isfinite(ev.reliability))
+        values = {
+            "x": ev.grid.nodes, "pdf": ev.pdf, "cdf": ev.cdf, "mass": ev.mass, "mean": ev.mean,
+            "std": ev.std, "quantile_upper": ev.quantile_upper, "quantile_lower": ev.quantile_lower,
+            "reliability": ev.reliability, "reliability_low": ev.reliability_low,
+            "reliability_high": ev.reliability_high,
+            "reliability_min": np.nanmin(ev.reliability) if fin else np.nan,
+            "reliability_max": np.nanmax(ev.reliability) if fin else np.nan,
+            "extreme_x": ev.extreme_grid.nodes, "extreme_pdf": ev.extreme_pdf,
+            "extreme_cdf": ev.extreme_cdf, "extreme_mass": ev.extreme_mass,
+            "extreme_quantile": ev.extreme_quantile, "first_passage_reliability": ev.first_passage,
+            "first_passage_low": ev.first_passage_low, "first_passage_high": ev.first_passage_high,
+            "cdf_band": ev.cdf_band, "n_eff": ev.n_eff, "max_courant": ev.max_courant,
+            "substeps": ev.substeps,
+        }  # fmt: skip
+        for key, value in values.items():
+            ds[key][s] = value
+
+    def finish(self, summary: Mapping[tuple[int, int], tuple]) -> None:
+        """Root tables (paper Table 3 and first passage) from the per-task summaries."""
+        n_i = len(self.names)
+        tab_min = np.full((self.n_s, n_i), np.nan)
+        tab_max = np.full((self.n_s, n_i), np.nan)
+        tab_fp = np.full((self.n_s, n_i), np.nan)
+        for (s, i), (r_min, r_max, fp, _mass, _sub) in summary.items():
+            tab_min[s, i], tab_max[s, i], tab_fp[s, i] = r_min, r_max, fp
+        out = self.out
+        add_dataset(out, "reliability_min", tab_min, units="1", dims=("speed", "index"),
+                    description="Minimum over the positions of the instantaneous reliability (paper Table 3)")  # fmt: skip
+        add_dataset(out, "reliability_max", tab_max, units="1", dims=("speed", "index"),
+                    description="Maximum over the positions of the instantaneous reliability (paper Table 3)")  # fmt: skip
+        add_dataset(out, "first_passage_reliability", tab_fp, units="1", dims=("speed", "index"),
+                    description="P(index within its limit over the whole evaluation window), from the extreme-value distribution")  # fmt: skip
 
 
 def load_index(path: str | os.PathLike, name: str) -> dict[str, np.ndarray]:
