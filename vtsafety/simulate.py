@@ -346,6 +346,22 @@ def parse_only(text: str | None, n_points: int) -> list[int] | None:
     return sorted(points)
 
 
+def _check_reachable(address: str, timeout: float = 10.0) -> None:
+    """Refuse a ``host:port`` cluster address nothing listens on (ray would wait for minutes)."""
+    import socket
+
+    if address == "auto":
+        return
+    hostport = address.split("://", 1)[-1].rsplit("/", 1)[0]
+    host, _, port = hostport.rpartition(":")
+    if not host or not port.isdigit():
+        raise ConfigError(f"--scheduler {address}: expected host:port, ray://host:port or auto")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
+    except OSError as exc:
+        raise ConfigError(f"--scheduler {address}: cannot connect to the ray cluster ({exc})") from None
+
+
 def _parallel_config(backend: str, scheduler: str | None, jobs: int):
     import joblib
 
@@ -367,12 +383,31 @@ def _parallel_config(backend: str, scheduler: str | None, jobs: int):
         return stack, n, "generator_unordered"
     if backend == "ray":
         try:
-            import ray  # noqa: F401
+            import ray
             from ray.util.joblib import register_ray
         except ImportError:
-            raise ConfigError("--backend ray needs ray installed: pip install 'ray[default]'") from None
+            raise ConfigError("--backend ray needs the 'ray' extra: pip install 'vtsafety[ray]'") from None
+        stack = contextlib.ExitStack()
+        if not ray.is_initialized():
+            import logging
+
+            if scheduler:
+                _check_reachable(scheduler)
+            try:  # a cluster at ``scheduler`` ("auto", "ray://host:10001", "host:6379"), else a local one
+                if scheduler:
+                    ray.init(address=scheduler, logging_level=logging.WARNING, log_to_driver=False)
+                else:
+                    ray.init(num_cpus=jobs, include_dashboard=False, logging_level=logging.WARNING,
+                             log_to_driver=False)
+            except (ConnectionError, RuntimeError, ValueError) as exc:
+                raise ConfigError(f"--scheduler {scheduler}: cannot connect to the ray cluster ({exc})") from None
+            stack.callback(ray.shutdown)
+            # joblib passes a multiprocessing context that ray's pool ignores, with a warning per run
+            logging.getLogger("ray.util.multiprocessing.pool").setLevel(logging.ERROR)
         register_ray()
-        return joblib.parallel_config(backend="ray"), jobs, "list"
+        stack.enter_context(joblib.parallel_config(backend="ray"))
+        n = int(ray.cluster_resources().get("CPU", jobs)) or jobs
+        return stack, n, "list"
     raise ConfigError(f"--backend must be loky, dask or ray, got {backend!r}")
 
 
@@ -404,7 +439,9 @@ def simulate_file(
         resume despite a scenario/sample hash mismatch.
     speeds_kmh, only : run a subset of the scenario's speeds / points (``only`` as ``A..B,K``).
     retry_failed : with ``resume``, also rerun samples recorded as failed.
-    backend, scheduler : ``loky`` (local), ``dask`` (``scheduler`` = address) or ``ray``.
+    backend, scheduler : ``loky`` (local), ``dask`` (``scheduler`` = address of a dask scheduler;
+        none: a local cluster of ``jobs`` workers) or ``ray`` (``scheduler`` = ray address; none:
+        a local ray instance with ``jobs`` CPUs, shut down at the end).
     runner : object with ``channels(scenario)`` and ``run(samples, k, speed, channels)``; default
         :class:`VehicleTrackRunner`.
     progress : callback ``(done, total, failed)`` after each written batch.
@@ -511,7 +548,7 @@ def _fill(partial: Path, samples: SampleSet, speeds, spec: ChannelSpec, position
                 progress(counts["done"], total, counts["failed"])
 
         cfg, n_workers, return_as = _parallel_config(backend, scheduler, jobs)
-        crash_errors = (TerminatedWorkerError, _killed_worker_types())
+        crash_errors = (TerminatedWorkerError, *_killed_worker_types())
 
         def run(batch: list[tuple[int, int]], size: int) -> set[tuple[int, int]]:
             """Run ``batch``; return the tasks written.  Raises a crash error after writing what finished."""
@@ -600,17 +637,26 @@ def _stream(ctx: _Context, chunks, n_workers: int, backend: str, return_as: str)
     yield from parallel(joblib.delayed(_run_chunk)(ctx, c) for c in chunks)
 
 
-def _killed_worker_types():
+def _killed_worker_types() -> tuple[type[BaseException], ...]:
+    """Exceptions by which dask and ray report a worker that died under a task."""
+
+    class _NeverRaised(Exception):
+        pass
+
+    found: list[type[BaseException]] = [_NeverRaised]
     try:
         from distributed.scheduler import KilledWorker
 
-        return KilledWorker
+        found.append(KilledWorker)
     except ImportError:  # pragma: no cover - dask not installed
+        pass
+    import sys
 
-        class _NeverRaised(Exception):
-            pass
+    if "ray" in sys.modules:  # only when the ray backend imported it (importing ray is slow)
+        from ray.exceptions import RayActorError
 
-        return _NeverRaised
+        found.append(RayActorError)  # ActorDiedError: a pool worker of the joblib backend died
+    return tuple(found)
 
 
 def export_histories_csv(histories_path: str | Path, csv_path: str | Path, *, point: int = 0, force: bool = False) -> Path:

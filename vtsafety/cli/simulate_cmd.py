@@ -25,7 +25,7 @@ def simulate(
     speeds: Annotated[Optional[list[float]], typer.Option("--speeds", help="Run only these scenario speeds [km/h] (repeatable).")] = None,
     only: Annotated[Optional[str], typer.Option("--only", help="Run only these points: K, A..B or a comma list.")] = None,
     backend: Annotated[str, typer.Option("--backend", help="loky (local processes), dask or ray.")] = "loky",
-    scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="dask scheduler address (tcp://host:8786).")] = None,
+    scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="Cluster address: dask scheduler (tcp://host:8786) or ray (auto, ray://host:10001); none: a local cluster of --jobs workers.")] = None,
     allow_failed: Annotated[bool, typer.Option("--allow-failed", help="Exit 0 even when some samples failed.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress output.")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print a JSON summary on stdout.")] = False,
