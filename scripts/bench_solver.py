@@ -8,7 +8,8 @@ Prints, for Δt = 1e-4 s (default) at 350 km/h on a TB/T 3352 irregularity sampl
 * the cost per time step of each part, from jitted loops that call only that part:
   vehicle (suspensions, dampers, gyroscopic terms), contact (4 wheelsets), rails (predict,
   rail heads at 4 wheelsets, fastener forces, modal accelerations), slab/base (the Newmark
-  part: CRTS II minus rigid foundation).
+  part: CRTS II minus rigid foundation), and the rest of a step of the full model (integrator,
+  filters, index channels, output) as the difference to the full slab-track run.
 
 Real-time factor RTF = simulated time / wall time (the project's target is >= 1, the issue's
 bar >= 0.25).  Compilation is excluded (a warm-up run first; the first call says so).
@@ -247,9 +248,16 @@ def main(argv=None) -> int:
         track_costs[tname] = 1e6 * t / nt
     results["parts_us_per_step"]["rails (both, all modes, fasteners)"] = track_costs["rails"]
     results["parts_us_per_step"]["slab/base (Newmark part)"] = track_costs["rails+slab"] - track_costs["rails"]
+    # the rest of a step of the full model: integrator, filters, index channels, output sampling
+    # (the full run's cost per step minus the parts timed alone; cache effects land here too)
+    full = results["runs"]["rails+slab/profile-table"]["wall_per_sim_s"] * args.dt * 1e6
+    parts = results["parts_us_per_step"]
+    other = full - (parts["vehicle"] + parts["contact (profile-table, 4 wheelsets)"]
+                    + track_costs["rails+slab"])
+    results["parts_us_per_step"]["other (integrator, filters, channels, output; by difference)"] = other
     print(f"per-step cost of each part (dt = {args.dt:g} s; 1e4 steps = 1 simulated s):")
     for k, v in results["parts_us_per_step"].items():
-        print(f"  {k:40s} {v:8.2f} us/step  = {v * 1e-6 / args.dt:6.3f} s per simulated s")
+        print(f"  {k:62s} {v:8.2f} us/step  = {v * 1e-6 / args.dt:6.3f} s per simulated s")
     if args.json:
         print(json.dumps(results))
     return 0

@@ -26,15 +26,11 @@ import numba  # noqa: E402
 
 JIT_OPTIONS = {"cache": True, "fastmath": False, "error_model": "numpy", "nogil": True}
 
-FAST_SUMS = {"reassoc", "nsz", "contract"}
-"""fastmath flags for the long modal sums of the track (``@njit(fastmath=FAST_SUMS)``).
-
-They let LLVM reorder and vectorise sums over hundreds of rail modes and fuse multiply-adds,
-which changes results only at round-off level (the summation order); they do not assume finite
-values ("nnan" / "ninf" are left out), so the non-finite checks keep working.  Compiled code is
-fixed for a machine, so runs stay bit-identical whatever the worker count or backend; across
-CPUs the last bits may differ, as they do for libm.
-"""
+# No fastmath anywhere: numba optimises freshly compiled code and code loaded from its cache
+# differently (cross-module inlining), and under fastmath flags (reassociation, fused
+# multiply-add) that changes the last bits, so that a run in the parent process (compiled on
+# the spot) and one in a worker (loaded from the cache) would differ.  IEEE arithmetic keeps
+# every process bit-identical.
 
 
 try:  # numba's private switch for code without reference counting
@@ -63,4 +59,4 @@ def njit(*args, refcount: bool = True, **kwargs):
     return numba.njit(*args, **options)
 
 
-__all__ = ["njit", "JIT_OPTIONS", "FAST_SUMS"]
+__all__ = ["njit", "JIT_OPTIONS"]

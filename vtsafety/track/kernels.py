@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from vtsafety._jit import FAST_SUMS, njit
+from vtsafety._jit import njit
 
 TRACK_OK = 0
 TRACK_LOAD_OUTSIDE = 1  # a wheel load lies outside the modelled segment (0, L)
@@ -45,7 +45,7 @@ def track_positions(track, s_front_wheel, offsets, out):
         out[j] = track.x_start + s_front_wheel - offsets[j]
 
 
-@njit(fastmath=FAST_SUMS, refcount=False)
+@njit(refcount=False)
 def track_predict(track, st, dt, psi, phi):
     """Zhai's explicit update of the rail modal coordinates from step n to n + 1 (DESIGN 2.4).
 
@@ -129,7 +129,7 @@ SINE_BLOCK = 8
 """Modes per block of the mode-shape recurrence (independent lanes for the vector unit)."""
 
 
-@njit(fastmath=FAST_SUMS, refcount=False)
+@njit(refcount=False)
 def _mode_sines(track, x, sn, cs):
     """sn[k] = sin((k + 1) theta), theta = pi x / L, for k < n_modes (cs: the cosines, scratch).
 
@@ -174,22 +174,57 @@ def _load_sines(track, st, x_loads):
         if same:
             return True
     sn = st.load_sin
+    sin_t = st.load_sin_t
     buf = st.window_buf
     for j in range(n):
         _mode_sines(track, x_loads[j], sn[j], buf)
         load_x[j] = x_loads[j]
+        for k in range(track.n_modes):
+            sin_t[k, j] = sn[j, k]
     st.load_n[0] = n
     return True
 
 
-@njit(fastmath=FAST_SUMS, refcount=False)
+@njit(refcount=False)
 def _head_sums(track, st, n, out):
-    """out[j, s, f] = sum_k rail_x[f, s, k] sin_jk, out[j, s, 3 + f] the same for rail_v."""
+    """out[j, s, f] = sum_k rail_x[f, s, k] sin_jk, out[j, s, 3 + f] the same for rail_v.
+
+    Four loads at a time run as independent lanes over the transposed mode shapes, each a plain
+    sum in mode order (the order of :func:`rail_at`); IEEE arithmetic throughout, so that the
+    result does not depend on how the compiler arranged the code.
+    """
     nm = track.n_modes
     xr = st.rail_x
     vr = st.rail_v
     sn = st.load_sin
-    for j in range(n):
+    sin_t = st.load_sin_t
+    j0 = 0
+    while j0 + 4 <= n:
+        for s in range(2):
+            for f in range(3):
+                a0 = a1 = a2 = a3 = 0.0
+                b0 = b1 = b2 = b3 = 0.0
+                for k in range(nm):
+                    x = xr[f, s, k]
+                    v = vr[f, s, k]
+                    a0 += x * sin_t[k, j0]
+                    a1 += x * sin_t[k, j0 + 1]
+                    a2 += x * sin_t[k, j0 + 2]
+                    a3 += x * sin_t[k, j0 + 3]
+                    b0 += v * sin_t[k, j0]
+                    b1 += v * sin_t[k, j0 + 1]
+                    b2 += v * sin_t[k, j0 + 2]
+                    b3 += v * sin_t[k, j0 + 3]
+                out[j0, s, f] = a0
+                out[j0 + 1, s, f] = a1
+                out[j0 + 2, s, f] = a2
+                out[j0 + 3, s, f] = a3
+                out[j0, s, 3 + f] = b0
+                out[j0 + 1, s, 3 + f] = b1
+                out[j0 + 2, s, 3 + f] = b2
+                out[j0 + 3, s, 3 + f] = b3
+        j0 += 4
+    for j in range(j0, n):
         for s in range(2):
             for f in range(3):
                 a = 0.0
@@ -214,8 +249,8 @@ def rails_at(track, st, x_loads, out):
     x_loads : float64[n]
         Track positions [m].
     out : float64[n, 2, 6]
-        Per position, the rows of :func:`rail_at` (equal to it up to the summation order:
-        the modal sums are vectorised).
+        Per position, the rows of :func:`rail_at` (equal to it but for the last bits of the
+        mode shapes, which come from a blocked recurrence).
 
     Returns
     -------
@@ -356,7 +391,7 @@ def _rail_side_load(track, rail_y, ux, uv, f, r):
     return total
 
 
-@njit(fastmath=FAST_SUMS, refcount=False)
+@njit(refcount=False)
 def _slab_newmark_field(track, st, dt, f):
     """:func:`_slab_newmark` for one field (a loop over the slab modes with no branch inside)."""
     a0 = 4.0 / (dt * dt)
@@ -423,7 +458,7 @@ def _slab_consistent_acceleration(track, st):
             st.slab_a[f, 1, r] = r1 / track.slab_mass[f, 1]
 
 
-@njit(fastmath=FAST_SUMS, refcount=False)
+@njit(refcount=False)
 def _fastener_forces(track, st):
     """Fastener forces on the rails (eq. 23, energy-consistent form) as DST coefficients."""
     ux, uv = st.support_x, st.support_v

@@ -156,6 +156,8 @@ class TrackState(NamedTuple):
     load_sin : float64[LOAD_SLOTS, n_modes]
         sin((k + 1) pi x_j / L) at the wheel positions of the current step, computed once by
         :func:`~vtsafety.track.kernels.rails_at` and reused for the wheel loads.
+    load_sin_t : float64[n_modes, LOAD_SLOTS]
+        The same, transposed (the wheels side by side for the rail-head sums).
     """
 
     rail_x: np.ndarray
@@ -174,6 +176,7 @@ class TrackState(NamedTuple):
     load_x: np.ndarray
     load_n: np.ndarray
     load_sin: np.ndarray
+    load_sin_t: np.ndarray
 
 
 LOAD_SLOTS = 8
@@ -454,6 +457,7 @@ def new_track_state(track: TrackModel) -> TrackState:
         load_x=np.zeros(LOAD_SLOTS),
         load_n=np.zeros(1, dtype=np.int64),
         load_sin=np.zeros((LOAD_SLOTS, nm)),
+        load_sin_t=np.zeros((nm, LOAD_SLOTS)),
     )
 
 
