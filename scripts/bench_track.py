@@ -1,9 +1,11 @@
 """Cost of the track part of one coupled time step (both rails, all modes, fasteners, slab and
 supporting layer) with four moving wheelsets, on one core.
 
-Per step: track_positions, track_predict, rail_at at the 4 wheelsets, track_update with the 4
+Per step: track_positions, track_predict, rails_at at the 4 wheelsets, track_update with the 4
 wheelsets' loads (what the coupled loop calls).  Compilation happens before timing (the first
-call) and is reported separately.
+call) and is reported separately.  The steps are driven from Python, so each figure includes
+numba's dispatch of four calls with the model NamedTuples (about 7 us each); the track's cost
+inside the compiled coupled loop is in ``bench_solver.py`` ("rails", "slab/base").
 
     python scripts/bench_track.py [--steps N] [--modes-per-support F] [--window L] [--json]
 
@@ -36,7 +38,7 @@ def main() -> None:
 
     t0 = time.perf_counter()
     from vtsafety.track import (
-        TrackParams, build_track, new_track_state, rail_at, track_positions, track_predict,
+        TrackParams, build_track, new_track_state, rails_at, track_positions, track_predict,
         track_static, track_transfer, track_update,
     )
 
@@ -53,7 +55,7 @@ def main() -> None:
     loads[:, :, 1] = -70e3
     loads[:, 0, 0] = 5e3
     loads[:, 1, 0] = -5e3
-    out = np.zeros((2, 6))
+    out = np.zeros((4, 2, 6))
     v = args.speed / 3.6
     dt = args.dt
 
@@ -64,8 +66,7 @@ def main() -> None:
         c = 0.5 if n else 0.0
         track_predict(track, st, dt, c, c)
         track_positions(track, (n + 1) * dt * v + shift[0], offsets, x)
-        for j in range(4):
-            rail_at(track, st, x[j], out)
+        rails_at(track, st, x, out)
         track_update(track, st, x, loads, dt)
         if window_d > 0.0 and x[0] >= track.x_start + window_d:
             track_transfer(track, st)
