@@ -312,45 +312,6 @@ def _support_projection(track, st):
 
 
 @njit(refcount=False)
-def _slab_load(track, st, r, f, with_slab_part):
-    """Fastener load per unit length on slab mode r, field f [N/m or N m/m].
-
-    With ``with_slab_part`` False only the part driven by the rail (the Newmark right-hand side;
-    the slab part sits in slab_k / slab_c)."""
-    a = track.spacing
-    ux, uv = st.support_x, st.support_v
-    h = track.arm_foot
-    lr2 = track.foot_half_width * track.foot_half_width
-    total = 0.0
-    for s in range(2):
-        if f == 0:
-            total += track.kh * (ux[0, s, r] + h * ux[2, s, r]) + track.ch * (uv[0, s, r] + h * uv[2, s, r])
-        elif f == 1:
-            total += track.kv * ux[1, s, r] + track.cv * uv[1, s, r]
-        else:
-            d = track.rail_y[s]
-            total += track.kv * (d * ux[1, s, r] + lr2 * ux[2, s, r])
-            total += track.cv * (d * uv[1, s, r] + lr2 * uv[2, s, r])
-    total /= a
-    if with_slab_part:
-        su, sv = st.slab_u, st.slab_v
-        kf = 0.0
-        cf = 0.0
-        d = track.rail_y[0]
-        if f == 0:
-            kf = 2.0 * track.kh / a
-            cf = 2.0 * track.ch / a
-        elif f == 1:
-            kf = 2.0 * track.kv / a
-            cf = 2.0 * track.cv / a
-        else:
-            kf = 2.0 * track.kv * (d * d + lr2) / a
-            cf = 2.0 * track.cv * (d * d + lr2) / a
-        total -= kf * su[f, 0, r] + cf * sv[f, 0, r]
-    return total
-
-
-@njit(refcount=False)
 def _newmark_cache(track, st, dt):
     """Inverse effective stiffness K + 4/dt^2 M + 2/dt C of every slab mode (average acceleration)."""
     a0 = 4.0 / (dt * dt)
@@ -372,8 +333,9 @@ def _newmark_cache(track, st, dt):
 
 @njit(inline="always")
 def _rail_side_load(track, rail_y, ux, uv, f, r):
-    """The rail-driven part of the fastener load on slab mode r, field f, times the spacing
-    (the sum over both rails of :func:`_slab_load` before its division by a)."""
+    """The rail-driven part of the fastener load on slab mode r, field f, times the spacing a
+    (divided by a: the load per unit length [N/m or N m/m]; the part of the fastener driven
+    by the slab itself sits in slab_k / slab_c)."""
     h = track.arm_foot
     lr2 = track.foot_half_width * track.foot_half_width
     total = 0.0
@@ -448,7 +410,7 @@ def _slab_consistent_acceleration(track, st):
     (M a = F - C v - K u), so that a Newmark run starts consistently (second order)."""
     for f in range(3):
         for r in range(track.n_slab_modes):
-            p0 = _slab_load(track, st, r, f, False)
+            p0 = _rail_side_load(track, track.rail_y, st.support_x, st.support_v, f, r) / track.spacing
             u0, u1 = st.slab_u[f, 0, r], st.slab_u[f, 1, r]
             v0, v1 = st.slab_v[f, 0, r], st.slab_v[f, 1, r]
             k, c = track.slab_k, track.slab_c
@@ -467,12 +429,15 @@ def _fastener_forces(track, st):
     ns = track.n_slab_modes
     fa = st.fastener
     su, sv = st.slab_u, st.slab_v
-    for s in range(2):
-        d = track.rail_y[s]
-        # classes with a slab mode, then those without (slab at rest)
-        for r in range(ns):
+    rail_y = track.rail_y
+    for r in range(track.n_classes):
+        sy = sz = sr = 0.0
+        vy = vz = vr = 0.0
+        if r < ns:  # classes without a slab mode see the slab at rest
             sy, sz, sr = su[0, 0, r], su[1, 0, r], su[2, 0, r]
             vy, vz, vr = sv[0, 0, r], sv[1, 0, r], sv[2, 0, r]
+        for s in range(2):
+            d = rail_y[s]
             # relative displacements at the fastener: foot lateral, rail seat vertical, roll
             dy = ux[0, s, r] + h * ux[2, s, r] - sy
             dyv = uv[0, s, r] + h * uv[2, s, r] - vy
@@ -485,18 +450,6 @@ def _fastener_forces(track, st):
             fa[0, s, r] = fy
             fa[1, s, r] = fz
             # lateral force at the foot, H_ra below the shear centre, plus the vertical pair at +-L_r
-            fa[2, s, r] = h * fy - lr2 * (track.kv * dp + track.cv * dpv)
-        for r in range(ns, track.n_classes):
-            dy = ux[0, s, r] + h * ux[2, s, r] - 0.0
-            dyv = uv[0, s, r] + h * uv[2, s, r] - 0.0
-            dz = ux[1, s, r] - 0.0 - d * 0.0
-            dzv = uv[1, s, r] - 0.0 - d * 0.0
-            dp = ux[2, s, r] - 0.0
-            dpv = uv[2, s, r] - 0.0
-            fy = -track.kh * dy - track.ch * dyv
-            fz = -track.kv * dz - track.cv * dzv
-            fa[0, s, r] = fy
-            fa[1, s, r] = fz
             fa[2, s, r] = h * fy - lr2 * (track.kv * dp + track.cv * dpv)
 
 
