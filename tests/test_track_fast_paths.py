@@ -154,3 +154,17 @@ def test_window_shift_matrix_equals_sample_shift_project():
     # leading block = transfer of the first modes alone (the slab has fewer modes)
     sub = window_shift_matrix(20, n_bays, points, shift_bays)
     assert np.allclose(sub, t_t[:20, :20], rtol=0, atol=1e-15)
+
+
+def test_step_kernels_are_built_without_reference_counting():
+    # the speed of the step loop rests on numba's private '_nrt' switch (BENCHMARKS.md); a numba
+    # that no longer has it must be noticed here rather than as a silent slow-down (the kernels
+    # would still be correct, see vtsafety/_jit.py)
+    from vtsafety import _jit
+    from vtsafety.contact.kernel import wheelset_contact
+    from vtsafety.dynamics.kernel import forces_with_rails
+    from vtsafety.track.kernels import track_predict, track_update
+
+    assert _jit._NO_REFCOUNT == {"_nrt": False}, "this numba has no '_nrt' option"
+    for kernel in (rails_at, track_update, track_predict, wheelset_contact, forces_with_rails):
+        assert kernel.targetoptions.get("_nrt") is False, kernel.py_func.__name__

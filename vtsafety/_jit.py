@@ -39,6 +39,15 @@ try:  # numba's private switch for code without reference counting
     _NO_REFCOUNT = {"_nrt": False} if hasattr(_Options, "_nrt") else {}
 except ImportError:  # pragma: no cover - other numba layouts
     _NO_REFCOUNT = {}
+if not _NO_REFCOUNT:  # pragma: no cover - a numba without the switch: correct, but slower
+    import warnings
+
+    warnings.warn(
+        f"numba {numba.__version__} has no '_nrt' option: the step kernels keep reference counting "
+        "and a coupled run is about 20 % slower (see BENCHMARKS.md)",
+        RuntimeWarning,
+        stacklevel=2,
+    )
 
 
 def njit(*args, refcount: bool = True, **kwargs):
