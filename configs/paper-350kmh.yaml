@@ -110,7 +110,7 @@ track:
   end_margin: 60 m
   rail_modes: 0                  # 0 = half the number of supports (paper section 2.4)
   slab_modes: 0
-  window_length: 250 m           # moving segment following the vehicle (0 m: one fixed segment, ~4x slower)
+  window_length: 250 m           # moving segment following the vehicle (0 m: one fixed segment, ~3x slower)
   window_step: 10 m
 
 contact:

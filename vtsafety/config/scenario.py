@@ -270,7 +270,7 @@ class Track(Section):
         250.0, description=(
             "Length of a moving track segment that follows the vehicle, its state shifted forward by whole "
             "fastener bays every window_step (cost per step independent of the run length); 0 = one fixed "
-            "segment holding the whole run (about 4x slower on the paper's 1100 m run).  With the default "
+            "segment holding the whole run (about 3x slower on the paper's 1100 m run).  With the default "
             "rail modes the truncation ripple grows like 1/length: at 250 m the safety-index histories "
             "differ from a long fixed segment by <= 4.3 % of their dynamic rms (load reduction; <= 0.7 % "
             "for the others) and their extremes by <= 0.9 % (scripts/bench_solver.py --paper) [m]"
