@@ -764,7 +764,8 @@ def track_transfer(track, st):
 
     Every field (rail displacement, velocity, accelerations A_n and A_{n-1}, slab and supporting
     layer displacement, velocity, acceleration) is, in effect, sampled on the lattice
-    x_j = j a / P (j = 1..P M - 1), shifted by ``window_bays * P`` points, and projected back
+    x_j = j a / P (j = 1..P M - 1; M bays, P = n_modes // M + 1 points per bay), shifted by
+    ``window_bays * P`` points, and projected back
     onto the modes with the discrete sine transform, which is exact on that lattice (the
     composite linear map is the precomputed ``track.window_shift``):
     sum_j sin(k pi j / (P M)) sin(k' pi j / (P M)) = (P M / 2) delta_kk' for k, k' < P M.

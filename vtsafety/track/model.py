@@ -76,9 +76,6 @@ class TrackModel(NamedTuple):
         fastener stiffness / damping acting on the slab ([N/m^2], [N s/m^2]; torsion per rad).
     window_bays : int
         Moving segment: bays the state is shifted by at each transfer; 0 for a fixed segment.
-    window_points : int
-        Sampling points per bay P of the transfer lattice x_j = j a / P, j = 1..P M - 1
-        (P M - 1 >= n_modes, so that the lattice determines every mode).
     window_shift : float64[n_modes, n_modes]
         Transposed transfer matrix of one moving-segment shift: the new amplitudes are
         q_new[k] = sum_k' window_shift[k', k] q[k'] (see :func:`window_shift_matrix`); shape
@@ -117,7 +114,6 @@ class TrackModel(NamedTuple):
     slab_k: np.ndarray
     slab_c: np.ndarray
     window_bays: int
-    window_points: int
     window_shift: np.ndarray
     classes_identity: int
     slab_c_t: np.ndarray
@@ -287,10 +283,9 @@ def build_track(params: TrackParams = TrackParams()) -> TrackModel:
     damp = 2.0 * params.rail_damping_ratio * np.sqrt(omega2)
     cls, sign = mode_classes(n_modes, n_sup)
     if window_bays > 0:
-        points = n_modes // n_bays + 1  # P M - 1 >= n_modes
+        points = n_modes // n_bays + 1  # lattice points per bay: P M - 1 >= n_modes
         shift_t = window_shift_matrix(n_modes, n_bays, points, window_bays)
     else:
-        points = 0
         shift_t = np.zeros((0, 0))
     identity = int(n_modes <= n_sup and np.array_equal(cls, np.arange(n_modes))
                    and bool(np.all(sign == 1.0)))
@@ -384,7 +379,6 @@ def build_track(params: TrackParams = TrackParams()) -> TrackModel:
         slab_k=slab_k[:, : (n_slab if has_slab else 0)].copy(),
         slab_c=slab_c[:, : (n_slab if has_slab else 0)].copy(),
         window_bays=int(window_bays),
-        window_points=int(points),
         window_shift=shift_t,
         classes_identity=identity,
         slab_c_t=np.ascontiguousarray(
