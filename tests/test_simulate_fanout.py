@@ -15,7 +15,7 @@ from vtsafety.config import scenario_from_text
 from vtsafety.errors import ConfigError, StoreError
 from vtsafety.io.hdf5 import open_input
 from vtsafety.samples import create_sample_set, write_samples
-from vtsafety.simulate import STATUS_FAILED, STATUS_OK, simulate_file
+from vtsafety.simulate import REASON_BYTES, STATUS_FAILED, STATUS_OK, simulate_file
 
 SCENARIO = """
 name: fanout
@@ -60,6 +60,8 @@ def test_failed_samples_are_recorded_and_the_batch_goes_on(samples_file, tmp_pat
     assert np.all(status[:, [3, 5]] == STATUS_FAILED)
     with h5py.File(out, "r") as f:
         reasons = f["status_reason"][()]
+        # fixed length: the reasons live in the dataset's chunks, not in the global heap
+        assert h5py.check_string_dtype(f["status_reason"].dtype).length == REASON_BYTES
     assert b"injected failure at point 3" in reasons[0, 3]
     assert b"non-finite" in reasons[1, 5]
     # retry only the failed ones, now with a runner that works: the rest is not recomputed
@@ -119,3 +121,15 @@ def test_resume_refuses_a_file_from_another_sample_set(samples_file, tmp_path):
     write_samples(create_sample_set(scenario_from_text(SCENARIO), seed=99), other)
     with pytest.raises(StoreError, match="hash mismatch"):
         simulate_file(other, out, resume=True, runner=SyntheticRunner())
+
+
+def test_failure_reasons_are_fixed_length_and_cut_at_a_character():
+    # a long reason is cut on a UTF-8 boundary
+    from vtsafety.simulate import _reason_bytes
+
+    long = "é" * REASON_BYTES  # 2 bytes per character
+    cut = _reason_bytes(long)
+    assert len(cut) == REASON_BYTES and cut.decode("utf-8") == "é" * (REASON_BYTES // 2)
+    odd = _reason_bytes("x" + long)  # the cut would split a character: it is dropped
+    assert len(odd) == REASON_BYTES - 1 and odd.decode("utf-8") == "x" + "é" * (REASON_BYTES // 2 - 1)
+    assert _reason_bytes("short") == b"short"

@@ -14,7 +14,7 @@ histories.h5 layout (``vts_kind = "histories"``; see the README for the full tab
 ``theta`` [point, variable]; ``histories`` [speed, point, channel, position]; ``extreme_max``,
 ``extreme_min`` [speed, point, channel]; ``sperling_vertical``, ``sperling_lateral`` [speed, point]
 (ride comfort of each sample); ``wall_time`` [speed, point] [s]; ``status`` int8 [speed, point] (0 not run, 1 ok,
-2 failed); ``status_reason`` [speed, point]; per channel ``channel_units``,
+2 failed); ``status_reason`` [speed, point] (fixed-length UTF-8); per channel ``channel_units``,
 ``channel_description``, ``limit_upper``, ``limit_lower``, ``limit_kind``; root attributes
 ``sampling_method`` and ``samples_sha256``.
 """
@@ -236,8 +236,11 @@ def _create_histories(path: Path, samples: SampleSet, speeds: Sequence[float], s
                          units="s", dims=("speed", "point"), description="Wall time the sample took in its worker")
         h5io.add_dataset(f, "status", shape=(n_s, n_p), dtype="i1", fillvalue=STATUS_NOT_RUN, chunks=(1, n_p),
                          units="", dims=("speed", "point"), description="0 = not run, 1 = ok, 2 = failed")
-        h5io.add_dataset(f, "status_reason", shape=(n_s, n_p), dtype=h5io.STRING_DTYPE, chunks=(1, n_p),
-                         units="", dims=("speed", "point"), description="Why a sample failed (empty when ok)")
+        # fixed-length strings live in the dataset's own chunks: variable-length ones go to the
+        # file's global heap, which a kill during a write could leave unreadable for --resume
+        h5io.add_dataset(f, "status_reason", shape=(n_s, n_p), dtype=h5py.string_dtype("utf-8", REASON_BYTES),
+                         chunks=(1, n_p), units="", dims=("speed", "point"),
+                         description=f"Why a sample failed (empty when ok; UTF-8, at most {REASON_BYTES} bytes)")
         upper = np.array([limits.get(c, np.nan) for c in spec.names])
         kinds = [LIMIT_KINDS.get(c, "none") for c in spec.names]
         lower = np.array([-limits[c] if LIMIT_KINDS.get(c) == "two_sided" else np.nan for c in spec.names])
@@ -269,6 +272,18 @@ def _check_resumable(f: h5py.File, path: Path, samples: SampleSet, speeds, spec:
         raise StoreError(f"{path}: holds other channels than this run would write")
 
 
+REASON_BYTES = 400
+"""Length of the stored failure reasons (UTF-8 bytes; longer ones are cut at a character)."""
+
+
+def _reason_bytes(reason: str) -> bytes:
+    """``reason`` as UTF-8, cut to REASON_BYTES without splitting a character."""
+    raw = str(reason).encode("utf-8")
+    if len(raw) <= REASON_BYTES:
+        return raw
+    return raw[:REASON_BYTES].decode("utf-8", errors="ignore").encode("utf-8")
+
+
 def _write_outcomes(f: h5py.File, outcomes: Iterable[SampleOutcome]) -> tuple[int, int]:
     """Data rows first, flush, then status, flush (a kill in between leaves rows 'not run')."""
     outcomes = list(outcomes)
@@ -285,7 +300,7 @@ def _write_outcomes(f: h5py.File, outcomes: Iterable[SampleOutcome]) -> tuple[in
     for o in outcomes:
         if "wall_time" in f:
             f["wall_time"][o.speed_index, o.point] = o.wall_time_s
-        f["status_reason"][o.speed_index, o.point] = o.reason
+        f["status_reason"][o.speed_index, o.point] = _reason_bytes(o.reason)
         f["status"][o.speed_index, o.point] = o.status
         ok += o.status == STATUS_OK
         failed += o.status == STATUS_FAILED
