@@ -67,14 +67,22 @@ def test_a_file_from_a_newer_layout_is_refused_by_every_command(files, tmp_path,
     assert not (tmp_path / "out").exists()
 
 
-def test_an_edited_scenario_with_its_old_hash_is_damaged(files, tmp_path):
+@pytest.mark.parametrize("rehash,expected", [
+    (False, "damaged file: dataset /scenario_yaml"),  # the dataset's own checksum no longer matches
+    (True, "does not match its stored SHA-256"),  # dataset checksum redone: the root hash still differs
+])
+def test_an_edited_scenario_with_its_old_hash_is_damaged(files, tmp_path, rehash, expected):
+    from vtsafety.io.hdf5 import content_sha256
+
     def edit(f):
         text = f["scenario_yaml"].asstr()[()].replace("seed: 3", "seed: 5")
         del f["scenario_yaml"]
         f["scenario_yaml"] = text
+        if rehash:
+            f["scenario_yaml"].attrs["sha256"] = content_sha256(f["scenario_yaml"])
 
     src = _copy(files, "samples.h5", tmp_path, edit)
-    _refused(["simulate", str(src), "-o", str(tmp_path / "h.h5")], "does not match its stored SHA-256")
+    _refused(["simulate", str(src), "-o", str(tmp_path / "h.h5")], expected)
 
 
 @pytest.mark.parametrize("edit,expected", [

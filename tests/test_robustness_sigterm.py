@@ -40,7 +40,7 @@ SCRIPT = textwrap.dedent(
     def main():
         def progress(done, total, failed):
             print(done, flush=True)
-        simulate_file({samples!r}, {out!r}, jobs={jobs}, resume=True, chunk_size=1,
+        simulate_file({samples!r}, {out!r}, jobs={jobs}, backend={backend!r}, resume=True, chunk_size=1,
                       runner=SyntheticRunner(delay=0.2), progress=progress)
 
     try:
@@ -60,14 +60,21 @@ def _group_alive(pgid: int) -> bool:
 
 
 @pytest.mark.timeout(300)
-@pytest.mark.parametrize("jobs", [1, 2])
-def test_sigterm_stops_cleanly_and_leaves_a_resumable_file(tmp_path, jobs):
+@pytest.mark.parametrize("backend,jobs", [("loky", 1), ("loky", 2), ("dask", 2), ("ray", 2)])
+def test_sigterm_stops_cleanly_and_leaves_a_resumable_file(tmp_path, backend, jobs):
+    import psutil  # a dependency of dask.distributed
+
+    pytest.importorskip("dask.distributed" if backend == "dask" else "joblib")
+    if backend == "ray":
+        pytest.importorskip("ray")
     samples = tmp_path / "samples.h5"
     write_samples(create_sample_set(scenario_from_text(SCENARIO)), samples)
     out = tmp_path / "histories.h5"
-    script = SCRIPT.format(tests=str(TESTS_DIR), samples=str(samples), out=str(out), jobs=jobs)
+    script = SCRIPT.format(tests=str(TESTS_DIR), samples=str(samples), out=str(out), jobs=jobs, backend=backend)
+    # workers of dask and ray import the synthetic runner by name: the tests folder on their path
+    path = os.pathsep.join(p for p in (str(TESTS_DIR), os.environ.get("PYTHONPATH", "")) if p)
     proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True, env=dict(os.environ, PYTHONPATH=path))
     seen = 0
     deadline = time.monotonic() + 120
     while seen < 3 and time.monotonic() < deadline:  # a few samples finished: the pool is busy
@@ -76,6 +83,8 @@ def test_sigterm_stops_cleanly_and_leaves_a_resumable_file(tmp_path, jobs):
             break
         seen = int(line)
     assert seen >= 3, proc.stderr.read()
+    # every process the run started (workers, and for ray its daemons, which leave the group)
+    started = psutil.Process(proc.pid).children(recursive=True)
     t0 = time.monotonic()
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
@@ -90,6 +99,8 @@ def test_sigterm_stops_cleanly_and_leaves_a_resumable_file(tmp_path, jobs):
             break
         time.sleep(0.1)
     assert not _group_alive(proc.pid), "worker processes left behind"
+    _gone, alive = psutil.wait_procs(started, timeout=30)
+    assert not alive, f"{backend}: processes left behind: {[p.info for p in alive] if alive else ''}"
     partial = out.with_name(out.name + ".partial")
     with h5py.File(partial, "r") as f:
         done = int(np.sum(f["status"][()] == 1))

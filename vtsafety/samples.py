@@ -208,7 +208,7 @@ def create_sample_set(scenario: Scenario, *, points: int | None = None, method: 
 def write_samples(samples: SampleSet, path: str | Path, *, force: bool = False) -> Path:
     """Write ``samples.h5`` atomically (an existing file is replaced only with ``force``)."""
     path = Path(path)
-    with h5io.atomic_output(path, force=force) as f:
+    with h5io.atomic_output(path, force=force, kind="samples") as f:
         h5io.write_provenance(f, kind="samples", scenario_yaml=samples.scenario_yaml, seed=samples.seed)
         f.attrs["sampling_method"] = samples.method
         f.attrs["synthesis"] = samples.synthesis
@@ -240,9 +240,8 @@ def write_samples(samples: SampleSet, path: str | Path, *, force: bool = False) 
         h5io.add_dataset(f, "sigma", samples.sigma, units="m", dims=("component", "frequency"),
                          description="Amplitudes sigma_k = sqrt(S(f_k) df) of the series per component")
         if samples.measured is not None:
-            f.create_dataset("measured", data=samples.measured)
-            f["measured"].attrs["units"] = "m"
-            f["measured"].attrs["description"] = "Measured irregularity: row 0 mileage, rows 1-4 the four components"
+            h5io.add_dataset(f, "measured", samples.measured, units="m", dims=("measured_row", "measured_sample"),
+                             description="Measured irregularity: row 0 mileage, rows 1-4 the four components")
     return path
 
 

@@ -216,7 +216,7 @@ def _create_histories(path: Path, samples: SampleSet, speeds: Sequence[float], s
     limits = scenario.limits()
     n_s, n_p, n_c, n_x = len(speeds), samples.n_points, len(spec.names), positions.size
     compression = "gzip" if scenario.output.compression else None
-    with h5py.File(path, "w") as f:
+    with h5io.create_file(path) as f:
         h5io.write_provenance(f, kind="histories", scenario_yaml=samples.scenario_yaml, seed=samples.seed)
         f.attrs["sampling_method"] = samples.method
         f.attrs["samples_sha256"] = samples.sha256
@@ -296,28 +296,67 @@ def _reason_bytes(reason: str) -> bytes:
     return raw[:REASON_BYTES].decode("utf-8", errors="ignore").encode("utf-8")
 
 
-def _write_outcomes(f: h5py.File, outcomes: Iterable[SampleOutcome]) -> tuple[int, int]:
-    """Data rows first, flush, then status, flush (a kill in between leaves rows 'not run')."""
-    outcomes = list(outcomes)
-    for o in outcomes:
-        if o.status == STATUS_OK:
-            f["histories"][o.speed_index, o.point] = o.histories
-            f["extreme_max"][o.speed_index, o.point] = o.extreme_max
-            f["extreme_min"][o.speed_index, o.point] = o.extreme_min
-            for name, value in (o.scalars or {}).items():
-                if name in f:
-                    f[name][o.speed_index, o.point] = value
-    f.flush()
-    ok = failed = 0
-    for o in outcomes:
-        if "wall_time" in f:
-            f["wall_time"][o.speed_index, o.point] = o.wall_time_s
-        f["status_reason"][o.speed_index, o.point] = _reason_bytes(o.reason)
-        f["status"][o.speed_index, o.point] = o.status
-        ok += o.status == STATUS_OK
-        failed += o.status == STATUS_FAILED
-    f.flush()
-    return ok, failed
+class _HistoriesWriter:
+    """Writes outcomes into an open histories file: data rows, flush, then status, flush.
+
+    The dataset handles stay open for the writer's life, so that HDF5 writes their chunks at the
+    flushes, where a failure raises, and not when a temporary handle is garbage-collected, where
+    it would be ignored.  A failed write stops the writer before it vouches for anything: the
+    status of the samples it was writing stays "not run" (a resume reruns them).  With compressed
+    output (whose file space grows as it fills) the free space is checked before each batch.
+    """
+
+    def __init__(self, f: h5py.File, path: Path, scalar_names: Iterable[str]):
+        self.f, self.path = f, path
+        self.data = {name: f[name] for name in ("histories", "extreme_max", "extreme_min")}
+        self.scalars = {name: f[name] for name in scalar_names if name in f}
+        self.status, self.reason = f["status"], f["status_reason"]
+        self.wall = f["wall_time"] if "wall_time" in f else None
+        self.grows = self.data["histories"].compression is not None
+        self.broken: StoreError | None = None
+
+    def _flush(self) -> None:
+        try:
+            self.f.flush()
+        except (OSError, RuntimeError) as exc:
+            raise h5io.write_failed(self.path, exc) from None
+
+    def write(self, outcomes: Iterable[SampleOutcome]) -> tuple[int, int]:
+        if self.broken is not None:
+            raise self.broken
+        outcomes = list(outcomes)
+        try:
+            if self.grows:
+                row = self.data["histories"].shape[2] * self.data["histories"].shape[3] * 8
+                h5io.check_free_space(self.path, 2 * row * len(outcomes) + 8 * 2**20)
+            try:
+                for o in outcomes:
+                    if o.status == STATUS_OK:
+                        self.data["histories"][o.speed_index, o.point] = o.histories
+                        self.data["extreme_max"][o.speed_index, o.point] = o.extreme_max
+                        self.data["extreme_min"][o.speed_index, o.point] = o.extreme_min
+                        for name, value in (o.scalars or {}).items():
+                            if name in self.scalars:
+                                self.scalars[name][o.speed_index, o.point] = value
+            except (OSError, RuntimeError) as exc:
+                raise h5io.write_failed(self.path, exc) from None
+            self._flush()  # the data are on disk before any status vouches for them
+            ok = failed = 0
+            try:
+                for o in outcomes:
+                    if self.wall is not None:
+                        self.wall[o.speed_index, o.point] = o.wall_time_s
+                    self.reason[o.speed_index, o.point] = _reason_bytes(o.reason)
+                    self.status[o.speed_index, o.point] = o.status
+                    ok += o.status == STATUS_OK
+                    failed += o.status == STATUS_FAILED
+            except (OSError, RuntimeError) as exc:
+                raise h5io.write_failed(self.path, exc) from None
+            self._flush()
+        except StoreError as exc:
+            self.broken = exc
+            raise
+        return ok, failed
 
 
 # ---------------------------------------------------------------------------------- driver
@@ -420,6 +459,11 @@ def _parallel_config(backend: str, scheduler: str | None, jobs: int):
 
             if scheduler:
                 _check_reachable(scheduler)
+            import signal
+            import threading
+
+            in_main = threading.current_thread() is threading.main_thread()
+            on_term = signal.getsignal(signal.SIGTERM) if in_main else None
             try:  # a cluster at ``scheduler`` ("auto", "ray://host:10001", "host:6379"), else a local one
                 if scheduler:
                     ray.init(address=scheduler, logging_level=logging.WARNING, log_to_driver=False)
@@ -428,6 +472,10 @@ def _parallel_config(backend: str, scheduler: str | None, jobs: int):
                              log_to_driver=False)
             except (ConnectionError, RuntimeError, ValueError) as exc:
                 raise ConfigError(f"--scheduler {scheduler}: cannot connect to the ray cluster ({exc})") from None
+            if in_main and callable(on_term):
+                # ray.init installs a native SIGTERM handler that ends the process at once (exit 15,
+                # workers left running); the command's own handler stops it cleanly instead
+                signal.signal(signal.SIGTERM, on_term)
             stack.callback(ray.shutdown)
             # joblib passes a multiprocessing context that ray's pool ignores, with a warning per run
             logging.getLogger("ray.util.multiprocessing.pool").setLevel(logging.ERROR)
@@ -493,7 +541,7 @@ def simulate_file(
     # one writer per output: a second simulate on it is refused while this one runs
     with h5io.exclusive(output):
         if not resume:
-            h5io.check_output_path(output, force=force)
+            h5io.check_output_path(output, force=force, kind="histories")
         if hasattr(runner, "check"):
             runner.check(samples)  # e.g. the time step against the stability limit, before any output exists
         if resume:
@@ -518,12 +566,14 @@ def simulate_file(
                     try:
                         shutil.copy2(output, tmp)
                         os.replace(tmp, partial)
+                    except OSError as exc:
+                        raise h5io.write_failed(partial, exc) from None
                     finally:
                         tmp.unlink(missing_ok=True)
                 else:
                     resume = False
         if not resume:
-            h5io.check_output_path(output, force=force)
+            h5io.check_output_path(output, force=force, kind="histories")
             # uncompressed upper bound of the histories plus 1 MiB of metadata
             n_values = len(speeds) * samples.n_points * len(spec.names) * (positions.size + 2)
             h5io.check_free_space(output, 8 * n_values + 2**20)
@@ -537,6 +587,8 @@ def simulate_file(
             try:
                 _create_histories(tmp, samples, speeds, spec, positions)
                 os.replace(tmp, partial)
+            except (OSError, RuntimeError) as exc:
+                raise h5io.write_failed(partial, exc) from None
             finally:
                 tmp.unlink(missing_ok=True)
 
@@ -547,7 +599,7 @@ def simulate_file(
         except BaseException:
             if not resume:  # a fresh output that failed before finishing any sample leaves nothing behind
                 with contextlib.suppress(Exception):
-                    with h5py.File(partial, "r") as f:
+                    with h5io.open_checked(partial) as f:
                         untouched = bool(np.all(f["status"][()] == STATUS_NOT_RUN))
                     if untouched:
                         partial.unlink()
@@ -570,11 +622,11 @@ def _fill(partial: Path, samples: SampleSet, speeds, spec: ChannelSpec, position
     """Run the samples still to do into the open ``partial`` file; return its final state."""
     from joblib.externals.loky.process_executor import TerminatedWorkerError
 
+    # the rows of unfinished samples may hold whatever an interrupted write left: they are
+    # rewritten, so the bulk histories are not verified here (evolve verifies the finished rows)
+    f = h5io.open_checked(partial, "r+", skip=("histories",))
+    writer = None
     try:
-        f = h5py.File(partial, "r+")
-    except OSError as exc:
-        raise StoreError(f"{partial}: cannot open for writing ({exc})") from None
-    with f:
         _check_resumable(f, partial, samples, speeds, spec, force)
         status = f["status"][()]
         wanted = np.zeros_like(status, dtype=bool)
@@ -589,8 +641,10 @@ def _fill(partial: Path, samples: SampleSet, speeds, spec: ChannelSpec, position
         if progress:
             progress(0, total, 0)
 
+        writer = _HistoriesWriter(f, partial, (name for name, _u, _d in spec.scalars))
+
         def write(outcomes: list[SampleOutcome]) -> None:
-            _ok, bad = _write_outcomes(f, outcomes)
+            _ok, bad = writer.write(outcomes)
             counts["done"] += len(outcomes)
             counts["failed"] += bad
             if progress:
@@ -646,13 +700,22 @@ def _fill(partial: Path, samples: SampleSet, speeds, spec: ChannelSpec, position
         final = f["status"][()]
         reasons = f["status_reason"][()]
         complete = bool(np.all(final != STATUS_NOT_RUN))
-        f.attrs["complete"] = complete
-        f.flush()
+        try:
+            f.attrs["complete"] = complete
+            f.flush()
+            f.close()
+        except (OSError, RuntimeError) as exc:
+            raise h5io.write_failed(partial, exc) from None
+    finally:
+        if f.id.valid:
+            # after a failed write HDF5 may fail again closing: what was flushed before stands
+            with contextlib.suppress(Exception):
+                f.close()
     return final, reasons, complete, done, skipped
 
 
 def _reasons(path: Path) -> np.ndarray:
-    with h5py.File(path, "r") as f:
+    with h5io.open_checked(path) as f:
         return f["status_reason"][()]
 
 
@@ -671,11 +734,20 @@ def _summary(where: Path, status: np.ndarray, speeds, reasons: np.ndarray, ran: 
 
 def _stream(ctx: _Context, chunks, n_workers: int, backend: str, return_as: str):
     """Yield the outcome lists of ``chunks`` as they finish (in-process when one loky worker)."""
+    import warnings
+
     import joblib
+
+    # a run stopped by an error or an interrupt abandons the generator, and joblib warns about the
+    # results it then discards: they are samples whose status was never written, which --resume
+    # reruns, so the warning would only add lines to the one-line error
+    warnings.filterwarnings("ignore", message=r".*tasks (have been successfully executed|which were still being)",
+                            category=UserWarning,
+                            module=r"joblib\.parallel")
 
     if n_workers == 1 and backend == "loky":
         for chunk in chunks:
-            yield _run_chunk(ctx, chunk)
+            yield _interruptible(_run_chunk, ctx, chunk)
         return
     parallel = joblib.Parallel(n_jobs=n_workers, return_as=return_as)
     if return_as == "list":  # backends without generator support (ray): bounded batches
@@ -684,6 +756,31 @@ def _stream(ctx: _Context, chunks, n_workers: int, backend: str, return_as: str)
             yield from parallel(joblib.delayed(_run_chunk)(ctx, c) for c in chunks[i:i + batch])
         return
     yield from parallel(joblib.delayed(_run_chunk)(ctx, c) for c in chunks)
+
+
+def _interruptible(func, *args):
+    """``func(*args)`` in a helper thread while this one waits, so that Ctrl-C and SIGTERM stop
+    the command within a fraction of a second even while a sample runs in compiled code (which
+    releases the GIL but never returns to the interpreter to run a signal handler).  On an
+    interrupt the helper is abandoned: it is a daemon thread, and its result would be discarded
+    (nothing it does touches the output file).  Results are the same as a direct call."""
+    import threading
+
+    box: dict = {}
+
+    def target() -> None:
+        try:
+            box["value"] = func(*args)
+        except BaseException as exc:  # noqa: BLE001 - handed to the waiting thread
+            box["error"] = exc
+
+    helper = threading.Thread(target=target, name="vts-sample", daemon=True)
+    helper.start()
+    while helper.is_alive():
+        helper.join(0.05)
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
 
 
 def _killed_worker_types() -> tuple[type[BaseException], ...]:

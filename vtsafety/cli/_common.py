@@ -59,6 +59,27 @@ def split_list(values: list[str] | None) -> list[str]:
     return out
 
 
+MIN_ADDRESS_SPACE = 2 * 2**30
+"""Virtual memory below which the computing commands refuse to start (bytes).  numba's compiler,
+HDF5 and BLAS reserve address space far beyond what they touch: on the quickstart study the
+peak virtual size measured 0.55 GiB for sample, 0.71 GiB for simulate (0.88 GiB with --jobs 2),
+0.51 GiB for evolve and 0.64 GiB for report (0.2-0.3 GiB resident); under ``ulimit -v`` of
+0.3-0.7 GiB the libraries fail to load or to start a thread, in ways Python reports as a
+traceback or not at all.  2 GiB leaves room for a paper-size study (evolve holds ~1 GiB)."""
+COMPUTING_COMMANDS = frozenset({"sample", "simulate", "evolve", "report", "run", "contact"})
+
+
+def check_address_space() -> None:
+    """Refuse, with one line, an address-space limit (``ulimit -v``) too small to run at all."""
+    import resource
+
+    soft, _hard = resource.getrlimit(resource.RLIMIT_AS)
+    if soft != resource.RLIM_INFINITY and soft < MIN_ADDRESS_SPACE:
+        raise fail(f"the virtual memory limit (ulimit -v) is {soft / 2**20:.0f} MiB; vts needs at least "
+                   f"{MIN_ADDRESS_SPACE / 2**30:.0f} GiB of address space (its resident memory is much smaller)",
+                   EXIT_USAGE)
+
+
 def _terminate(signum, frame):  # noqa: ARG001 - signal handler signature
     raise KeyboardInterrupt
 
@@ -81,11 +102,25 @@ def handle_errors(func):
         from vtsafety.errors import VtsError
 
         stop_on_sigterm()
+        if func.__name__ in COMPUTING_COMMANDS:
+            check_address_space()
         try:
             return func(*args, **kwargs)
         except VtsError as exc:
             raise fail(str(exc), exc.exit_code) from None
         except KeyboardInterrupt:
             raise fail("interrupted", EXIT_INTERRUPTED) from None
+        except MemoryError:
+            raise fail("out of memory (a memory limit such as ulimit -v, or the machine's memory); finished "
+                       "outputs are kept, and a simulate run can continue with --resume", EXIT_USAGE) from None
+        except (OSError, RuntimeError) as exc:  # h5py reports some failed writes as RuntimeError
+            from vtsafety.io.hdf5 import disk_full
+
+            if disk_full(exc):
+                where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+                why = getattr(exc, "strerror", None) or str(exc).splitlines()[0]
+                raise fail(f"{where}disk full ({why}); finished outputs are kept, free some space and run again",
+                           EXIT_USAGE) from None
+            raise
 
     return wrapper

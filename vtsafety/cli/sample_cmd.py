@@ -32,7 +32,7 @@ def sample(
     if method is not None and method not in ("sobol", "mc"):
         raise ConfigError(f"--method must be 'sobol' or 'mc', got {method!r}")
     scenario = load_scenario(config)
-    check_output_path(output, force=force)  # fail before any work
+    check_output_path(output, force=force, kind="samples")  # fail before any work
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

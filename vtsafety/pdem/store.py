@@ -320,7 +320,7 @@ def evolve_file(
     jobs = max(1, int(jobs))
     if histories_path.resolve() == output_path.resolve():
         raise StoreError(f"{output_path}: output would overwrite the input file")
-    check_output_path(output_path, force=force)
+    check_output_path(output_path, force=force, kind="evolution")
 
     with exclusive(output_path):  # one writer per output, taken before any work
         with open_input(histories_path, kind="histories") as f:
@@ -406,7 +406,7 @@ def evolve_file(
             # pass 2, per index and speed: read that channel, evolve, write, forget.  The file
             # layer (HDF5 reads and writes) stays in this thread; workers only compute, and at most
             # ``jobs`` blocks are held at a time.
-            with atomic_output(output_path, force=force) as out:
+            with atomic_output(output_path, force=force, kind="evolution") as out:
                 writer = _EvolutionWriter(out, inp, names, chan, chan_limits, use, settings, levels_arr,
                                           rows, confidence, used, lost, n_s)  # fmt: skip
 
@@ -484,7 +484,7 @@ def _scan_speed(ds_h, ds_max, ds_min, s: int, inp: HistoriesInput, chan: list[in
     for b0 in range(0, n, READ_BATCH):
         sel = idx[b0 : b0 + READ_BATCH]
         for j, c in enumerate(chan):  # one channel at a time: the file may hold many more
-            part = ds_h[s, sel[0] : sel[-1] + 1, c, :][sel - sel[0]]
+            part = _read_rows(ds_h, s, sel, c)
             finite[b0 : b0 + sel.size] &= np.all(np.isfinite(part), axis=1)
             with np.errstate(invalid="ignore"):
                 hmax[b0 : b0 + sel.size, j] = part.max(axis=1)
@@ -499,13 +499,25 @@ def _scan_speed(ds_h, ds_max, ds_min, s: int, inp: HistoriesInput, chan: list[in
                        n_nonfinite=int((~finite).sum()))  # fmt: skip
 
 
+def _read_rows(ds_h, s: int, sel: np.ndarray, c: int) -> np.ndarray:
+    """float64[sel.size, n_x]: channel c of the samples ``sel`` (increasing) at speed s.
+
+    Only those rows are read, one slice per run of consecutive samples: the rows in between
+    (samples not finished) are never touched, so a chunk that an interrupted write left
+    unverifiable cannot stop the evaluation of the finished ones."""
+    if sel.size == 0:
+        return np.empty((0, ds_h.shape[3]))
+    breaks = np.flatnonzero(np.diff(sel) != 1) + 1
+    parts = [ds_h[s, run[0] : run[-1] + 1, c, :] for run in np.split(sel, breaks)]
+    return np.concatenate(parts, axis=0)
+
+
 def _read_channel(ds_h, s: int, idx: np.ndarray, c: int, n_x: int) -> np.ndarray:
     """float64[idx.size, n_x]: channel c of the samples idx at speed s, read in batches."""
     block = np.empty((idx.size, n_x))
     for b0 in range(0, idx.size, READ_BATCH):
         sel = idx[b0 : b0 + READ_BATCH]
-        part = ds_h[s, sel[0] : sel[-1] + 1, c, :]
-        block[b0 : b0 + sel.size] = part[sel - sel[0]]
+        block[b0 : b0 + sel.size] = _read_rows(ds_h, s, sel, c)
     return block
 
 
