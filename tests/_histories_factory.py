@@ -114,7 +114,7 @@ def write_histories(
                     description="Assigned probability P_k")  # fmt: skip
         add_dataset(f, "theta", np.asarray(theta, float), units="rad", dims=("point", "variable"),
                     description="Random variables of each point")  # fmt: skip
-        ds = add_dataset(f, "histories", shape=h.shape, dtype="f8", chunks=(1, 1, n_c, n_x), fillvalue=np.nan,
+        ds = add_dataset(f, "histories", shape=h.shape, dtype="f8", chunks=(1, 1, 1, n_x), fillvalue=np.nan,
                          units="channel unit", dims=("speed", "point", "channel", "position"),
                          description="Channel histories")  # fmt: skip
         ds[...] = h

@@ -223,7 +223,8 @@ def test_a_full_disk_in_sample_evolve_and_report_keeps_the_old_output(enospc, st
     total = _bytes_written(enospc, out_dir, argv, tmp_path)
     assert _tree(out_dir) == before
     rng = np.random.default_rng(len(stage))
-    for budget in sorted(int(b) for b in rng.uniform(0, total, 3)):
+    tries = 2 if stage == "report" else 3  # a report takes ~8 s (its figures)
+    for budget in sorted(int(b) for b in rng.uniform(0, total, tries)):
         proc = subprocess.run(argv, env=_faulty_env(enospc, out_dir, budget), capture_output=True, text=True,
                               timeout=300)
         _one_error_line(proc, "disk full")
@@ -246,7 +247,8 @@ def test_a_kill_at_a_random_moment_keeps_the_old_output_or_leaves_the_new_one(st
     assert first.returncode == 0, first.stderr[-2000:]
     before = _tree(out_dir)
     rng = np.random.default_rng(7)
-    for delay in rng.uniform(0.3 * duration, 1.1 * duration, 3):  # after the imports, up to finalisation
+    tries = 2 if stage == "report" else 3  # a report takes ~8 s (its figures)
+    for delay in rng.uniform(0.3 * duration, 1.1 * duration, tries):  # after the imports, up to finalisation
         proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         time.sleep(delay)
         proc.send_signal(signal.SIGKILL)

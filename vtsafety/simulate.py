@@ -228,8 +228,10 @@ def _create_histories(path: Path, samples: SampleSet, speeds: Sequence[float], s
         h5io.add_dimension(f, "variable", np.array(VARIABLES, dtype=h5io.STRING_DTYPE), units="", description="Random variables")
         h5io.add_dataset(f, "probability", samples.probability, units="", dims=("point",), description="Assigned probability P_k")
         h5io.add_dataset(f, "theta", samples.theta, units="rad", dims=("point", "variable"), description="Representative points theta_k")
+        # one chunk per sample and channel: evolve reads one channel at a time, and each chunk's
+        # checksum is verified once per read of that channel, not once for every channel
         h5io.add_dataset(f, "histories", shape=(n_s, n_p, n_c, n_x), dtype="f8", fillvalue=np.nan,
-                         chunks=(1, 1, n_c, n_x), compression=compression, units="see channel_units",
+                         chunks=(1, 1, 1, n_x), compression=compression, units="see channel_units",
                          dims=("speed", "point", "channel", "position"), description="Channel histories along the run, after the "
                          "storage anti-alias low-pass at 0.4 x speed / output spacing")
         for name, what in (("extreme_max", "Maximum"), ("extreme_min", "Minimum")):
