@@ -122,3 +122,16 @@ def test_low_pass_to_band(tmp_path):
     assert np.max(np.abs(band - 2e-3 * np.sin(2 * math.pi * mid / 50.0))) < 5e-6
     with pytest.raises(ConfigError, match="twice the sampling interval"):
         m.resample(x_new, wavelength_min=0.4)
+
+
+def test_a_wrong_file_is_not_copied_into_the_error(tmp_path):
+    # pointed at someone's key file by mistake: the message locates the problem and quotes at
+    # most QUOTE_CHARS printable characters of it
+    secret = "-----BEGIN PRIVATE KEY-----MIIEvQIBADANBgkqhkiG9w0BAQEFAASCBKcwggSjAgEAAoIBAQC7" + "\x1b[31m"
+    p = _write(tmp_path, secret + "\nMIIEvQIBADANBgkqhkiG9w0BAQEFAASC\n", "id_rsa")
+    with pytest.raises(ConfigError) as exc:
+        read_measured_csv(p)
+    message = str(exc.value)
+    assert f"{p}:1:" in message
+    assert "MIIEvQIBADANBgkqhkiG9w0" not in message and "\x1b" not in message
+    assert "'-----BEGIN PRIVATE KEY--...'" in message  # 24 characters, then an ellipsis

@@ -133,16 +133,28 @@ class MeasuredIrregularity:
         return xu, sosfiltfilt(sos, yu, axis=1)
 
 
+QUOTE_CHARS = 24
+"""Most characters of a file's content quoted in an error message.  A located message must show
+what it could not read, but a wrong path (a key file, someone else's data) should not have its
+content copied into logs and CI output: a short, printable excerpt says enough."""
+
+
+def _quote(text: str) -> str:
+    """``text`` for an error message: printable characters only, at most QUOTE_CHARS of them."""
+    clean = "".join(ch if ch.isprintable() else "?" for ch in text)
+    return repr(clean if len(clean) <= QUOTE_CHARS else clean[:QUOTE_CHARS] + "...")
+
+
 def _parse_header(cells: list[str], where: str, units: str) -> tuple[list[str], list[float]]:
     names, factors = [], []
     for cell in cells:
         m = _HEADER_RE.match(cell)
         if not m:
-            raise ConfigError(f"{where}: cannot read header cell {cell!r}; expected a name with an optional [unit]")
+            raise ConfigError(f"{where}: cannot read header cell {_quote(cell)}; expected a name with an optional [unit]")
         raw, unit = m.group(1).lower(), m.group(2)
         name = _ALIASES.get(raw)
         if name is None:
-            raise ConfigError(f"{where}: unknown column {raw!r}; expected mileage, {', '.join(COMPONENTS)}")
+            raise ConfigError(f"{where}: unknown column {_quote(raw)}; expected mileage, {', '.join(COMPONENTS)}")
         if name in names:
             raise ConfigError(f"{where}: column {name!r} appears twice")
         if name == "mileage":
@@ -212,7 +224,7 @@ def read_measured_csv(path, *, units: str = "m") -> MeasuredIrregularity:
             vals = [float(c) for c in cells]
         except ValueError:
             bad = next(c for c in cells if not _is_float(c))
-            raise ConfigError(f"{fname}:{i}: {bad!r} is not a number") from None
+            raise ConfigError(f"{fname}:{i}: {_quote(bad)} is not a number") from None
         if not all(math.isfinite(v) for v in vals):
             raise ConfigError(f"{fname}:{i}: non-finite value")
         rows.append(vals)
