@@ -39,6 +39,14 @@ from vtsafety.simulate import simulate_file
 
 TESTS_DIR = Path(__file__).resolve().parent
 CLI = [sys.executable, "-m", "vtsafety.cli.main"]
+SCALE = max(1, int(os.environ.get("VTS_FAULT_SCALE", "1")))
+"""Multiplies the number of fault points of every class (``scripts/fault_campaign.py`` runs more)."""
+
+
+def _tally(fault_class: str, points: int, refused: int, lost: int = 0, **more: int) -> None:
+    """One line per class for the campaign summary (shown with ``pytest -s``)."""
+    extra = "".join(f" {k}={v}" for k, v in more.items())
+    print(f"\nFAULTS class={fault_class} points={points} one_line_exit_2={refused} lost_or_altered={lost}{extra}")
 
 SCENARIO = """
 name: faults
@@ -154,7 +162,7 @@ def test_a_full_disk_during_simulate_loses_no_finished_sample(enospc, study, tmp
                              retry=False, fail="()")
     total = _bytes_written(enospc, out_dir, [sys.executable, "-c", script], tmp_path)
     rng = np.random.default_rng(15)
-    budgets = sorted(int(b) for b in rng.uniform(0, total, 10))
+    budgets = sorted(int(b) for b in rng.uniform(0, total, 10 * SCALE))
     struck = 0
     for i, budget in enumerate(budgets):
         for p in out_dir.iterdir():
@@ -170,7 +178,8 @@ def test_a_full_disk_during_simulate_loses_no_finished_sample(enospc, study, tmp
         again = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
         assert again.returncode == 0, again.stderr[-2000:]
         assert _same_results(out, study / "reference.h5"), f"result altered after a full disk at byte {budget}"
-    assert struck == len(budgets) == 10
+    assert struck == len(budgets) == 10 * SCALE
+    _tally("disk-full simulate", len(budgets), struck, bytes_per_run=total)
 
 
 @pytest.mark.timeout(600)
@@ -185,7 +194,8 @@ def test_a_full_disk_while_retrying_failed_samples_keeps_the_finished_file(enosp
     total = _bytes_written(enospc, out_dir, [sys.executable, "-c", script], tmp_path)
     assert _sha(out) == original
     rng = np.random.default_rng(2)
-    for budget in sorted(int(b) for b in rng.uniform(0, total, 5)):
+    budgets = sorted(int(b) for b in rng.uniform(0, total, 5 * SCALE))
+    for budget in budgets:
         for p in out_dir.iterdir():
             p.unlink()
         shutil.copy(study / "failed.h5", out)
@@ -196,6 +206,7 @@ def test_a_full_disk_while_retrying_failed_samples_keeps_the_finished_file(enosp
         again = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
         assert again.returncode == 0, again.stderr[-2000:]
         assert _same_results(out, study / "reference.h5")
+    _tally("disk-full simulate --resume --retry-failed", len(budgets), len(budgets), bytes_per_run=total)
 
 
 def _stage_argv(stage: str, study: Path, out_dir: Path) -> tuple[list[str], Path]:
@@ -223,13 +234,14 @@ def test_a_full_disk_in_sample_evolve_and_report_keeps_the_old_output(enospc, st
     total = _bytes_written(enospc, out_dir, argv, tmp_path)
     assert _tree(out_dir) == before
     rng = np.random.default_rng(len(stage))
-    tries = 2 if stage == "report" else 3  # a report takes ~8 s (its figures)
+    tries = (2 if stage == "report" else 3) * SCALE  # a report takes ~8 s (its figures)
     for budget in sorted(int(b) for b in rng.uniform(0, total, tries)):
         proc = subprocess.run(argv, env=_faulty_env(enospc, out_dir, budget), capture_output=True, text=True,
                               timeout=300)
         _one_error_line(proc, "disk full")
         assert _tree(out_dir) == before, f"{stage}: old output altered or temporary files left at byte {budget}"
         assert not list(out_dir.glob("*.lock"))
+    _tally(f"disk-full {stage}", tries, tries, bytes_per_run=total)
 
 
 # ------------------------------------------------------------------------------------- kills
@@ -247,7 +259,7 @@ def test_a_kill_at_a_random_moment_keeps_the_old_output_or_leaves_the_new_one(st
     assert first.returncode == 0, first.stderr[-2000:]
     before = _tree(out_dir)
     rng = np.random.default_rng(7)
-    tries = 2 if stage == "report" else 3  # a report takes ~8 s (its figures)
+    tries = (2 if stage == "report" else 3) * SCALE  # a report takes ~8 s (its figures)
     for delay in rng.uniform(0.3 * duration, 1.1 * duration, tries):  # after the imports, up to finalisation
         proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         time.sleep(delay)
@@ -265,6 +277,7 @@ def test_a_kill_at_a_random_moment_keeps_the_old_output_or_leaves_the_new_one(st
             assert (out / "index.html").exists() and (out / "summary.json").exists()
     kept = {k: v for k, v in _tree(out_dir).items() if not k.startswith(".") and not k.endswith(".lock")}
     assert set(kept) == set(before)
+    _tally(f"kill {stage}", tries, 0)
 
 
 # --------------------------------------------------------------------------------- bit flips
@@ -325,7 +338,7 @@ def test_a_flipped_bit_in_any_dataset_is_detected_or_harmless(study, tmp_path, k
     detected = harmless = 0
     names = _datasets(source)
     assert len(names) >= 10
-    for ds_name in names:
+    for ds_name in [n for _ in range(SCALE) for n in names]:  # one random bit per dataset and round
         with h5py.File(source, "r") as f:
             extents = _stored_extents(f[ds_name])
         extents = [e for e in extents if e[1] > 0]
@@ -355,7 +368,8 @@ def test_a_flipped_bit_in_any_dataset_is_detected_or_harmless(study, tmp_path, k
     with pytest.raises(StoreError, match="damaged"):
         _consume(kind, victim, tmp_path)
     detected += 1
-    print(f"{kind}: {len(names)} datasets, {detected} flips detected, {harmless} harmless")
+    _tally(f"bit-flip {kind}", detected + harmless, detected, detected=detected, harmless=harmless,
+           datasets=len(names))
     assert detected >= len(names) // 2  # most datasets are read in full, so most flips must be caught
 
 
@@ -376,6 +390,7 @@ def test_force_never_replaces_a_file_that_vts_did_not_write(study, tmp_path, sta
     proc = subprocess.run(argv, capture_output=True, text=True, timeout=300)
     _one_error_line(proc, "histories file")
     assert _sha(out) == _sha(study / "reference.h5")
+    _tally(f"--force over a foreign file ({stage})", 2, 2)
 
 
 def test_a_low_memory_limit_is_one_clear_line(study, tmp_path):
@@ -387,3 +402,4 @@ def test_a_low_memory_limit_is_one_clear_line(study, tmp_path):
                           text=True, timeout=300, preexec_fn=limit)
     _one_error_line(proc, "ulimit -v", "1024 MiB")
     assert not out.exists()
+    _tally("low memory (ulimit -v 1 GiB)", 1, 1)

@@ -36,16 +36,21 @@ static void setup(void) {
     if (budget < 0 && dir && getenv("VTS_FAULT_REPORT")) budget = -3; /* count only */
 }
 
-/* 1 when fd is a file under the fault directory and the budget does not cover n more bytes. */
-static int refuse(int fd, size_t n) {
-    setup();
-    if (budget == -1 || budget == -2) return 0;
+/* 1 when fd is a file under the fault directory. */
+static int in_dir(int fd) {
     char link[64], path[4096];
     snprintf(link, sizeof link, "/proc/self/fd/%d", fd);
     ssize_t len = readlink(link, path, sizeof path - 1);
     if (len <= 0) return 0;
     path[len] = 0;
-    if (!strstr(path, dir)) return 0;
+    return strstr(path, dir) != NULL;
+}
+
+/* 1 when fd is a file under the fault directory and the budget does not cover n more bytes. */
+static int refuse(int fd, size_t n) {
+    setup();
+    if (budget == -1 || budget == -2) return 0;
+    if (!in_dir(fd)) return 0;
     if (budget == -3) { written += (long long)n; return 0; }
     if ((long long)n > budget) { budget = 0; errno = ENOSPC; return 1; }
     budget -= (long long)n;
@@ -93,16 +98,45 @@ ssize_t pwritev(int fd, const struct iovec *iov, int cnt, off_t off) {
     return real_pwritev(fd, iov, cnt, off);
 }
 
-ssize_t sendfile(int out, int in, off_t *off, size_t n) {
+/* Python's shutil asks sendfile for a large block and loops over what it gets: cut the request
+ * to the budget left (the disk fills in the middle of the copy) and count what was copied. */
+static ssize_t copied(int out, size_t n, ssize_t (*call)(size_t, void *), void *ctx) {
+    setup();
+    int mine = budget != -1 && budget != -2 && in_dir(out);
+    if (mine && budget >= 0) {
+        if (budget == 0) { errno = ENOSPC; return -1; }
+        if ((long long)n > budget) n = (size_t)budget;
+    }
+    ssize_t got = call(n, ctx);
+    if (mine && got > 0) {
+        written += got;
+        if (budget >= 0) budget -= got;
+    }
+    return got;
+}
+
+struct sf { int out, in; off_t *off; };
+
+static ssize_t do_sendfile(size_t n, void *ctx) {
     REAL(sendfile, ssize_t, int, int, off_t *, size_t)
-    if (refuse(out, n)) return -1;
-    return real_sendfile(out, in, off, n);
+    struct sf *a = ctx;
+    return real_sendfile(a->out, a->in, a->off, n);
+}
+
+static ssize_t do_sendfile64(size_t n, void *ctx) {
+    REAL(sendfile64, ssize_t, int, int, off_t *, size_t)
+    struct sf *a = ctx;
+    return real_sendfile64(a->out, a->in, a->off, n);
+}
+
+ssize_t sendfile(int out, int in, off_t *off, size_t n) {
+    struct sf a = {out, in, off};
+    return copied(out, n, do_sendfile, &a);
 }
 
 ssize_t sendfile64(int out, int in, off_t *off, size_t n) {
-    REAL(sendfile64, ssize_t, int, int, off_t *, size_t)
-    if (refuse(out, n)) return -1;
-    return real_sendfile64(out, in, off, n);
+    struct sf a = {out, in, off};
+    return copied(out, n, do_sendfile64, &a);
 }
 
 ssize_t copy_file_range(int in, off_t *off_in, int out, off_t *off_out, size_t n, unsigned int flags) {
