@@ -26,3 +26,4 @@ def test_help_version_and_validation_import_no_numba():
                           capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["False", "False"], proc.stdout
+

@@ -73,5 +73,7 @@ def test_runs_and_prints_path_and_json(tmp_path):
     assert r.exit_code == 0, r.output
     summary = json.loads(r.stdout)
     assert summary["method"] == "mc" and summary["points_excluded"] == [4]
+    with h5py.File(src, "r") as f:  # speeds in km/h, as everywhere a user reads them, without float noise
+        assert summary["speed_kmh"] == [round(float(v) * 3.6, 9) for v in f["speed"][()]] and "speeds" not in summary
     assert summary["probability_lost"][0] == 0.1 or abs(summary["probability_lost"][0] - 0.1) < 1e-12
     assert len(summary["indices"]) == 7

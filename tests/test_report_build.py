@@ -237,7 +237,7 @@ def test_speed_without_finished_samples_fails_on_the_failed_probability(tmp_path
     assert at350 and all(r["verdict"] == "fail" for r in at350)
     assert all("did not finish carry 1 of the probability" in r["reason"] for r in at350)
     assert summary["overall"]["verdict"] == "fail"
-    sp = [x for x in summary["speeds"] if x["speed_kmh"] == pytest.approx(350)][0]
+    sp = [x for x in summary["speeds"] if x["speed_kmh"] == 350][0]  # exactly: no 350.00000000000006
     assert sp["failed_samples"] == 32 and sp["failure_reasons"] == [{"reason": "synthetic failure", "count": 32}]
     assert "32 did not finish" in (out / "index.html").read_text()
 

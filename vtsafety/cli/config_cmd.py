@@ -9,7 +9,7 @@ import typer
 
 from vtsafety.cli._common import handle_errors, print_error, print_warning
 
-app = typer.Typer(help="Validate and inspect scenario files.", no_args_is_help=True)
+app = typer.Typer(help="Validate and inspect scenario files.", no_args_is_help=True, rich_markup_mode=None)
 
 
 @app.command("validate")

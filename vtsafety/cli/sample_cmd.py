@@ -48,7 +48,7 @@ def sample(
         "points": samples.n_points,
         "probability_sum": float(samples.probability.sum()),
         "probability_rel_error": samples.probability_rel_error,
-        "seed": str(samples.seed),
+        "seed": int(samples.seed),  # a JSON integer (up to 128 bits: exact in Python and jq, not in JavaScript)
         "scenario_sha256": samples.sha256,
         "seconds": round(elapsed, 3),
     }

@@ -84,3 +84,13 @@ def to_si(value, dimension: str) -> float:
         accepted = ", ".join(repr(u) for u in table if u) or "none"
         raise ValueError(f"unit {unit!r} is not a {dimension.replace('_', ' ')} unit (accepted: {accepted})")
     return number * table[unit]
+
+
+def kmh(speed_ms):
+    """Speed in km/h from m/s, rounded to 1e-9 km/h: 300 km/h read in as 300/3.6 m/s comes back as
+    exactly 300.0 (not 300.00000000000006), so that ``speed_kmh == 300`` selects it in a table.
+    Works on floats and numpy arrays."""
+    import numpy as np
+
+    value = np.round(np.asarray(speed_ms, dtype=float) * 3.6, 9)
+    return float(value) if value.ndim == 0 else value

@@ -100,8 +100,12 @@ class EvolveSummary:
     elapsed_s: float
 
     def to_dict(self) -> dict:
+        from vtsafety.config.units import kmh
+
         d = dataclasses.asdict(self)
         d["output"] = str(self.output)
+        # speeds in km/h, as everywhere else a user reads them (the file's axis stays in m/s)
+        d["speed_kmh"] = [kmh(v) for v in d.pop("speeds")]
 
         def clean(v):
             if isinstance(v, float) and not math.isfinite(v):

@@ -28,6 +28,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from vtsafety.config.units import kmh as to_kmh
 from vtsafety.errors import ConfigError, StoreError
 from vtsafety.report import analysis
 from vtsafety.report.data import (
@@ -193,7 +194,7 @@ def _check_required(value: float, source: str) -> float:
 def _plan(ev: Evolution, names: Sequence[str], speed_rows: Sequence[int], required: float, section: int,
           req_source: str, scen: dict) -> dict:  # fmt: skip
     """The summary (as written to summary.json) of the main file."""
-    kmh = ev.speed * 3.6
+    kmh = to_kmh(ev.speed)
     results = []
     probs = sorted(set(PAPER_LEVELS) | {required})
     for name in names:
@@ -306,7 +307,7 @@ def _comparison(ev: Evolution, other: Evolution, names, speed_rows, other_rows, 
                                            b["x"][t], b["cdf"][t, o_sec], other.method)  # fmt: skip
             band = a["cdf_band"][s] if ev.method == "mc" else b["cdf_band"][t]
             rows.append({
-                "index": name, "speed_kmh": float(ev.speed[s] * 3.6),
+                "index": name, "speed_kmh": to_kmh(ev.speed[s]),
                 "max_cdf_difference": _num(diff.max_difference), "at_x": _num(diff.at_x),
                 "mc_cdf_band": _num(band),
                 "first_passage_reliability": _prob(ev.first_passage[s, i_a]),
@@ -394,7 +395,7 @@ def _make_plots(pdir: Path, ev: Evolution, other: Evolution | None, summary: dic
 
     out: list[dict] = []
     required = summary["required_reliability"]
-    kmh = ev.speed * 3.6
+    kmh = to_kmh(ev.speed)
 
     def add(kind, name, s, files, caption):
         out.append({"kind": kind, "index": name, "speed_kmh": None if s is None else float(kmh[s]),

@@ -98,7 +98,9 @@ class Evolution:
     indices: dict[str, IndexData]
 
     def speed_kmh(self) -> list[float]:
-        return [float(v) * 3.6 for v in self.speed]
+        from vtsafety.config.units import kmh
+
+        return [kmh(v) for v in self.speed]
 
 
 def _text(v):
