@@ -38,3 +38,44 @@ def test_sample_json_gives_the_seed_as_a_number(tmp_path):
     r = runner.invoke(app, ["sample", str(config), "-o", str(tmp_path / "s.h5"), "--json"])
     assert r.exit_code == 0, r.output
     assert json.loads(r.stdout)["seed"] == 12345678901234567890123
+
+
+def test_a_first_run_says_it_compiles_and_the_rate_starts_after(tmp_path, monkeypatch):
+    import time
+
+    from _synthetic_runner import SyntheticRunner
+    from vtsafety.config import scenario_from_text
+    from vtsafety.samples import create_sample_set, write_samples
+    from vtsafety.simulate import VehicleTrackRunner, simulate_file
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "empty-cache"))
+    assert VehicleTrackRunner().needs_compiling()  # nothing cached there
+
+    events = []
+
+    class Compiling(SyntheticRunner):
+        def needs_compiling(self):
+            return True
+
+        def warm_up(self, samples):
+            events.append("warm_up")
+            time.sleep(0.05)
+
+    scenario = scenario_from_text("sampling: {method: sobol, points: 4, seed: 1, probability_accuracy: 0.5}\n"
+                                  "irregularity: {frequencies: 64, wavelength_max: 30}\n"
+                                  "solver: {lead_in: 5, evaluation_length: 20, output_spacing: 0.5}\n")
+    write_samples(create_sample_set(scenario), tmp_path / "s.h5")
+    simulate_file(tmp_path / "s.h5", tmp_path / "h.h5", runner=Compiling(), log=events.append,
+                  progress=lambda done, total, failed: events.append(done))
+    assert events[0].startswith("compiling the numerical kernels") and events[1] == "warm_up"
+    assert events[2] == 0 and events[-1] == 4  # the progress clock starts after compiling
+
+
+def test_progress_in_a_pipe_never_prints_nan(capsys):
+    from vtsafety.cli.progress import progress_reporter
+
+    with progress_reporter("simulate", every_s=0.0) as update:
+        update(0, 8, 0)
+        update(1, 8, 0)
+    err = capsys.readouterr().err
+    assert "nan" not in err and "ETA unknown" in err and "simulate: 1/8" in err

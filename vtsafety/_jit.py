@@ -68,4 +68,15 @@ def njit(*args, refcount: bool = True, **kwargs):
     return numba.njit(*args, **options)
 
 
-__all__ = ["njit", "JIT_OPTIONS"]
+def cache_is_warm(module: str, function: str) -> bool:
+    """True when numba's on-disk cache holds compiled code of ``function`` of ``vtsafety.module``
+    (e.g. ``"dynamics.kernel"``, ``"run_kernel"``); False on a first run, whose compilation takes
+    about a minute.  Stale entries (after an upgrade) count as warm: numba recompiles them."""
+    import glob
+
+    package, _, leaf = module.rpartition(".")
+    pattern = os.path.join(os.environ.get("NUMBA_CACHE_DIR", ""), f"{package or leaf}_*", f"{leaf}.{function}-*.nbi")
+    return bool(glob.glob(pattern))
+
+
+__all__ = ["njit", "JIT_OPTIONS", "cache_is_warm"]

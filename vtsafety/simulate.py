@@ -133,6 +133,12 @@ class VehicleTrackRunner:
             where = "[solver -> time_step] " if "dt" in str(exc) else ""
             raise ConfigError(f"{where}{exc}") from None
 
+    def needs_compiling(self) -> bool:
+        """True when the step kernels are not in numba's on-disk cache yet (a first run)."""
+        from vtsafety._jit import cache_is_warm
+
+        return not cache_is_warm("dynamics.kernel", "run_kernel")
+
     def warm_up(self, samples: SampleSet) -> None:
         """Compile (or load from the cache) every kernel once, in the parent, before a fan-out.
 
@@ -503,6 +509,7 @@ def simulate_file(
     runner: object | None = None,
     progress: Callable[[int, int, int], None] | None = None,
     chunk_size: int | None = None,
+    log: Callable[[str], None] | None = None,
 ) -> SimulateSummary:
     """Run every (speed, point) sample of a samples file into a histories file.
 
@@ -521,7 +528,9 @@ def simulate_file(
         a local ray instance with ``jobs`` CPUs, shut down at the end).
     runner : object with ``channels(scenario)`` and ``run(samples, k, speed, channels)``; default
         :class:`VehicleTrackRunner`.
-    progress : callback ``(done, total, failed)`` after each written batch.
+    progress : callback ``(done, total, failed)`` after each written batch (first called once the
+        kernels are compiled, with done = 0).
+    log : callback for one-line notes (e.g. that a first run compiles the kernels).
     """
 
     if jobs < 1:
@@ -597,7 +606,7 @@ def simulate_file(
         try:
             final, reasons, complete, done, skipped = _fill(partial, samples, speeds, spec, positions, runner, selected,
                                                            force, retry_failed, backend, scheduler, jobs, chunk_size,
-                                                           progress)
+                                                           progress, log)
         except BaseException:
             if not resume:  # a fresh output that failed before finishing any sample leaves nothing behind
                 with contextlib.suppress(Exception):
@@ -620,7 +629,7 @@ def _temporary_beside(path: Path) -> Path:
 
 
 def _fill(partial: Path, samples: SampleSet, speeds, spec: ChannelSpec, positions, runner, selected, force: bool,
-          retry_failed: bool, backend: str, scheduler, jobs: int, chunk_size, progress):
+          retry_failed: bool, backend: str, scheduler, jobs: int, chunk_size, progress, log=None):
     """Run the samples still to do into the open ``partial`` file; return its final state."""
     from joblib.externals.loky.process_executor import TerminatedWorkerError
 
@@ -640,6 +649,16 @@ def _fill(partial: Path, samples: SampleSet, speeds, spec: ChannelSpec, position
         total = len(tasks)
         ctx = _Context(samples, speeds, spec.names, positions.size, runner)
         counts = {"done": 0, "failed": 0}
+        if tasks and hasattr(runner, "warm_up"):
+            # compile (or load) the kernels before the clock of the progress starts, so that its
+            # rate and ETA are those of the samples; with workers, they then load the cache and
+            # never race to write it
+            if log and getattr(runner, "needs_compiling", lambda: False)():
+                log("compiling the numerical kernels: about a minute on a first run (cached afterwards)")
+            t0 = time.perf_counter()
+            runner.warm_up(samples)
+            if log and time.perf_counter() - t0 > 5.0:
+                log(f"kernels ready in {time.perf_counter() - t0:.0f} s")
         if progress:
             progress(0, total, 0)
 
@@ -668,8 +687,6 @@ def _fill(partial: Path, samples: SampleSet, speeds, spec: ChannelSpec, position
                 raise
             return finished
 
-        if tasks and n_workers > 1 and hasattr(runner, "warm_up"):
-            runner.warm_up(samples)  # compile once here: workers then load the cache, never race to write it
         with cfg:
             pending = list(tasks)
             size = chunk_size or 1  # samples cost >= 0.1 s: per-task overhead is negligible, progress is finer

@@ -65,6 +65,7 @@ def simulate(
         summary = simulate_file(
             source, output, jobs=jobs, resume=resume, force=force, speeds_kmh=speeds, only=only,
             retry_failed=retry_failed, backend=backend, scheduler=scheduler, progress=progress, runner=runner,
+            log=None if quiet else (lambda msg: err_console.print(msg, markup=False, highlight=False)),
         )
     if csv is not None and summary.ok:
         export_histories_csv(summary.output, csv, force=force)
