@@ -105,6 +105,9 @@ def test_page_is_offline(files):
     for attr in ("src", "href"):
         for link in re.findall(rf'{attr}="([^"]+)"', page):
             assert "://" not in link and not link.startswith("//"), link
+            if link.startswith("#"):  # the contents: a section of this page
+                assert f'id="{link[1:]}"' in page, link
+                continue
             assert (files["report"] / link).is_file(), link
 
 
@@ -408,3 +411,37 @@ def test_report_states_the_wheel_rail_pairing_with_its_conicity(tmp_path):
     np.testing.assert_allclose(curve[::-1, 1], -curve[:, 1], atol=1e-6)  # Δr(-y) = -Δr(y) [mm]
     assert (out / "tables" / "rolling_radius_difference.csv").read_text().startswith("y_mm,delta_r_mm")
     assert "equivalent conicity (UIC 519, 3 mm)" in (out / "index.html").read_text()
+
+
+def test_ride_comfort_is_reported_with_its_weighted_statistics(tmp_path):
+    # a histories file with known Sperling values: weights 0.1 / 0.2 / 0.3 / 0.4 on W = 2.0 / 2.6 / 2.9 / 3.1
+
+    from _histories_factory import PAPER_CHANNELS
+
+    n_p = 4
+    h = np.linspace(0.1, 0.4, n_p)[None, :, None, None] * np.ones((1, n_p, 7, 50))
+    src = tmp_path / "h.h5"
+    write_histories(src, histories=h, probability=np.array([0.1, 0.2, 0.3, 0.4]), channels=PAPER_CHANNELS,
+                    positions=np.arange(50) * 0.25)
+    with h5py.File(src, "r+") as f:
+        from vtsafety.io.hdf5 import add_dataset
+
+        add_dataset(f, "sperling_vertical", np.array([[2.0, 2.6, 2.9, 3.1]]), units="", dims=("speed", "point"),
+                    description="test")
+        add_dataset(f, "sperling_lateral", np.array([[1.0, 1.1, 1.2, 1.3]]), units="", dims=("speed", "point"),
+                    description="test")
+    evolve_file(src, tmp_path / "e.h5", grid=32, method="mc")
+    out = tmp_path / "report"
+    build_report(tmp_path / "e.h5", out, plots=False)
+    ride = json.loads((out / "summary.json").read_text())["ride_comfort"]
+    vert = next(r for r in ride if r["direction"] == "vertical")
+    assert vert["samples"] == 4 and vert["probability_finished"] == pytest.approx(1.0)
+    assert vert["mean"] == pytest.approx(0.1 * 2.0 + 0.2 * 2.6 + 0.3 * 2.9 + 0.4 * 3.1)
+    assert vert["median"] == 2.9  # smallest W with F(W) >= 0.5: F(2.6) = 0.3, F(2.9) = 0.6
+    assert vert["max"] == 3.1 and vert["grade"] == "fails (W >= 3.0)"
+    lat = next(r for r in ride if r["direction"] == "lateral")
+    assert lat["grade"] == "excellent"
+    assert (out / "tables" / "sperling.csv").read_text().count("\n") == 3
+    page = (out / "index.html").read_text()
+    assert 'id="ride"' in page and "fails (W &gt;= 3.0)" in page
+    assert '<table class="matrix">' in page and 'href="#first-passage"' in page

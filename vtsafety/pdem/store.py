@@ -61,6 +61,9 @@ _REQUIRED = (
 
 ProgressFn = Callable[[int, int, str], None]
 
+RIDE_DATASETS = ("sperling_vertical", "sperling_lateral")
+"""Per-sample ride-comfort results of a histories file that evolution.h5 carries to the report."""
+
 
 @dataclasses.dataclass
 class HistoriesInput:
@@ -79,6 +82,8 @@ class HistoriesInput:
     channel_units: list[str]
     channel_description: list[str]
     limits: list[Limit]
+    # per-sample ride comfort (Sperling W_z, vertical and lateral) [speed, point], when stored
+    ride: dict = dataclasses.field(default_factory=dict)
 
 
 @dataclasses.dataclass
@@ -167,10 +172,14 @@ def read_histories_input(f: h5py.File, path: Path) -> HistoriesInput:
             limits.append(check_limit(Limit(kinds[c], lower[c], upper[c]), f"{path.name} -> {name}"))
         except ConfigError as exc:
             raise StoreError(str(exc)) from None
+    ride = {}
+    for name in RIDE_DATASETS:
+        if name in f and f[name].shape == (n_s, n_p):
+            ride[name] = f[name][()].astype(float)
     return HistoriesInput(
         path=path, attrs=attrs, scenario_yaml=read_scenario_yaml(f), speed=speed, point=point,
         channel=channel, position=position, probability=probability, status=status,
-        status_reason=reason, channel_units=units, channel_description=desc, limits=limits,
+        status_reason=reason, channel_units=units, channel_description=desc, limits=limits, ride=ride,
     )  # fmt: skip
 
 
@@ -605,6 +614,14 @@ class _EvolutionWriter:
                     description="Why a sample did not finish (empty when used)")  # fmt: skip
         add_dataset(out, "point_used", used, units="1", dims=("speed", "point"),
                     description="1 = sample used, 0 = excluded (status not ok or non-finite history)")  # fmt: skip
+        if inp.ride:  # ride comfort is not evolved: each sample's value and its probability, for the report
+            add_dataset(out, "point_probability", inp.probability, units="1", dims=("point",),
+                        description="Assigned probability P_k of each point (from the histories file)")  # fmt: skip
+            for name, values in inp.ride.items():
+                direction = name.rsplit("_", 1)[-1]
+                add_dataset(out, name, np.where(used == 1, values, np.nan), units="1", dims=("speed", "point"),
+                            description=f"Sperling ride index W_z, {direction}, of each sample (max over 5 s "
+                                        "segments at the reference floor point); NaN where the sample did not finish")  # fmt: skip
         add_dataset(out, "index_units", np.array([inp.channel_units[c] for c in chan], dtype=_STR), units="",
                     dims=("index",), description="Unit of each index")  # fmt: skip
         add_dataset(out, "limit_kind", np.array([lim.kind for lim in chan_limits], dtype=_STR), units="",

@@ -283,9 +283,56 @@ def _plan(ev: Evolution, names: Sequence[str], speed_rows: Sequence[int], requir
         ],  # fmt: skip
         "results": results,
         "overall": {"verdict": overall, "failed": failed},
+        "ride_comfort": _ride_comfort(ev, speed_rows),
         "comparison": None,
         "files": {},
     }
+
+
+SPERLING_GRADES = ((2.5, "excellent"), (2.75, "good"), (3.0, "acceptable"))
+"""Ride-quality grades of the Sperling index W_z for passenger vehicles (GB/T 5599: excellent below
+2.5, good below 2.75, acceptable below 3.0); above, the ride fails the grading."""
+
+
+def sperling_grade(w: float | None) -> str:
+    """The GB/T 5599 grade of a Sperling index value."""
+    if w is None or not math.isfinite(w):
+        return "n/a"
+    for bound, grade in SPERLING_GRADES:
+        if w < bound:
+            return grade
+    return "fails (W >= 3.0)"
+
+
+def _ride_comfort(ev: Evolution, speed_rows: Sequence[int]) -> list[dict]:
+    """Sperling ride index over the samples, per speed and direction: probability-weighted mean,
+    median, 99.7 % quantile and maximum of the finished samples (ride comfort is not a safety
+    index: unfinished samples are left out, and their probability is stated), graded by its
+    maximum (the conservative choice)."""
+    from vtsafety.pdem.statistics import empirical_quantiles
+
+    if not ev.ride or ev.point_probability is None:
+        return []
+    out = []
+    kmh = to_kmh(ev.speed)
+    for s in speed_rows:
+        for name in ("sperling_vertical", "sperling_lateral"):
+            if name not in ev.ride:
+                continue
+            values = ev.ride[name][s]
+            ok = np.isfinite(values)
+            w = ev.point_probability[ok]
+            row = {"speed_kmh": float(kmh[s]), "direction": name.rsplit("_", 1)[-1], "samples": int(ok.sum()),
+                   "probability_finished": _prob(float(w.sum()))}
+            if ok.any() and w.sum() > 0:
+                q50, q997 = empirical_quantiles(values[ok], w, [0.5, 0.997])[:, 0]
+                worst = float(values[ok].max())
+                row.update(mean=_num(float(np.sum(w * values[ok]) / w.sum())), median=_num(float(q50)),
+                           q997=_num(float(q997)), max=_num(worst), grade=sperling_grade(worst))
+            else:
+                row.update(mean=None, median=None, q997=None, max=None, grade="n/a")
+            out.append(row)
+    return out
 
 
 def _comparison(ev: Evolution, other: Evolution, names, speed_rows, other_rows, section: int) -> tuple[dict, int]:
@@ -353,6 +400,9 @@ def _write_tables(tdir: Path, summary: dict) -> list[Path]:
         for stat in ("min", "max"):
             rows.append([sp["speed_kmh"], stat] + [by[(n, sp["speed_kmh"])][f"reliability_{stat}"] for n in names])
     files.append(_csv(tdir / "table3.csv", ["speed_kmh", "statistic"] + names, rows))
+    if summary.get("ride_comfort"):
+        keys = ["speed_kmh", "direction", "samples", "probability_finished", "mean", "median", "q997", "max", "grade"]
+        files.append(_csv(tdir / "sperling.csv", keys, [[r[k] for k in keys] for r in summary["ride_comfort"]]))
     limits = {d["name"]: d["limit"] for d in summary["indices"]}
     units = {d["name"]: d["units"] for d in summary["indices"]}
     rows = [

@@ -96,6 +96,10 @@ class Evolution:
     reliability_max: np.ndarray  # float64[n_speed, n_index] [1]
     first_passage: np.ndarray  # float64[n_speed, n_index] [1]
     indices: dict[str, IndexData]
+    # ride comfort per sample: {"sperling_vertical": float64[n_speed, n_point], ...} and the points'
+    # probabilities (empty for files without it)
+    ride: dict = dataclasses.field(default_factory=dict)
+    point_probability: np.ndarray | None = None
 
     def speed_kmh(self) -> list[float]:
         from vtsafety.config.units import kmh
@@ -176,6 +180,8 @@ def read_evolution(path: str | os.PathLike) -> Evolution:
             index_names=names, reliability_min=f["reliability_min"][()].astype(float),
             reliability_max=f["reliability_max"][()].astype(float),
             first_passage=f["first_passage_reliability"][()].astype(float), indices=indices,
+            ride={k: f[k][()].astype(float) for k in ("sperling_vertical", "sperling_lateral") if k in f},
+            point_probability=f["point_probability"][()].astype(float) if "point_probability" in f else None,
         )  # fmt: skip
 
 

@@ -17,16 +17,23 @@ SECTIONS = (
     ("table3", "Probability of staying within the limits (Table 3)"),
     ("first-passage", "First-passage reliability"),
     ("levels", "Index at probability levels"),
+    ("ride", "Ride comfort (Sperling index)"),
     ("comparison", "Comparison"),
     ("figures", "Figures"),
     ("files", "Tables and data"),
     ("scenario", "Scenario"),
 )
 
+RIDE_TEXT = ("Sperling ride index W_z of each sample (maximum over 5 s segments at the reference floor point; "
+             "a comfort measure, not part of the safety verdict): probability-weighted statistics over the finished "
+             "samples, graded per GB/T 5599 (excellent < 2.5, good < 2.75, acceptable < 3.0) by the maximum.")
+
 _CSS = """
 body{font-family:sans-serif;max-width:1100px;margin:1em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:0.5em 0}th,td{border:1px solid #bbb;padding:2px 8px;text-align:right}
 th{background:#eee}td.l,th.l{text-align:left}.pass{color:#176117;font-weight:bold}
+table.matrix td{font-family:monospace}ul.toc{columns:2;font-size:0.95em}
+table{display:block;max-width:100%;overflow-x:auto}
 .fail{color:#a00;font-weight:bold}.other{color:#666;font-weight:bold}figure{margin:1em 0}
 img{max-width:100%}pre{background:#f6f6f6;padding:0.5em;overflow:auto}
 """
@@ -66,6 +73,16 @@ def _tables(summary: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
         for stat in ("min", "max"):
             rows.append([f"{v:g} km/h", stat.capitalize()] + [_f(res[(n, v)][f"reliability_{stat}"]) for n in names])
     out["table3"] = (["speed", ""] + names, rows)
+    speeds = [sp["speed_kmh"] for sp in summary["speeds"]]
+    rows = []
+    for n in names:
+        cells = []
+        for v in speeds:
+            r = res.get((n, v))
+            cells.append("n/a" if r is None else
+                         f"{r['verdict'].upper().replace('_', ' ')} {_f(r['first_passage_reliability'], 6)}")
+        rows.append([n, ""] + cells)
+    out["matrix"] = (["index", ""] + [f"{v:g} km/h" for v in speeds], rows)
     lim = {d["name"]: d["limit"]["text"] for d in summary["indices"]}
     rows = []
     for r in summary["results"]:
@@ -82,6 +99,9 @@ def _tables(summary: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
     rows = [[r["index"], f"{r['speed_kmh']:g} km/h", r["extreme_units"]] + [_g(lv["value"]) for lv in r["levels"]]
             for r in summary["results"]]  # fmt: skip
     out["levels"] = (["index", "speed", "unit"] + [f"{100 * p:g} %" for p in probs], rows)
+    rows = [[f"{r['speed_kmh']:g} km/h", r["direction"], str(r["samples"]), _g(r["mean"]), _g(r["median"]),
+             _g(r["q997"]), _g(r["max"]), r["grade"]] for r in summary.get("ride_comfort") or []]
+    out["ride"] = (["speed", "direction", "samples", "mean", "median", "99.7 %", "max", "grade (of max)"], rows)
     c = summary.get("comparison")
     if c is not None:
         rows = [[r["index"], f"{r['speed_kmh']:g} km/h", _f(r["max_cdf_difference"]), _g(r["at_x"]),
@@ -159,6 +179,19 @@ def render_html(summary: dict, scenario_yaml: str) -> str:
         )  # fmt: skip
         return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
 
+    # the verdict matrix (index x speed: verdict and first-passage reliability), then the contents
+    head, rows = tables["matrix"]
+    cells = "".join(f"<th>{e(c)}</th>" for c in head[2:])
+    body = "".join(
+        f'<tr><th class="l">{e(r[0])}</th>' + "".join(
+            f'<td class="{c.split(" ")[0].lower() if c.split(" ")[0] in ("PASS", "FAIL") else "other"}">{e(c)}</td>'
+            for c in r[2:]) + "</tr>"
+        for r in rows)  # fmt: skip
+    p.append(f'<table class="matrix"><thead><tr><th class="l">index</th>{cells}</tr></thead><tbody>{body}</tbody></table>')
+    p.append('<nav><ul class="toc">' + "".join(
+        f'<li><a href="#{sid}">{e(title)}</a></li>' for sid, title in SECTIONS
+        if not (sid == "comparison" and summary.get("comparison") is None)) + "</ul></nav>")  # fmt: skip
+
     for sid, title in SECTIONS:
         if sid == "comparison" and summary.get("comparison") is None:
             continue
@@ -186,6 +219,9 @@ def render_html(summary: dict, scenario_yaml: str) -> str:
         elif sid == "levels":
             p.append("<p>Extreme value W over the evaluation window that is kept to with the given "
                      "probability.</p>" + table("levels"))  # fmt: skip
+        elif sid == "ride":
+            p.append("<p>" + e(RIDE_TEXT) + "</p>" + (table("ride") if tables["ride"][1] else
+                                                      "<p>Not available: the histories hold no Sperling index.</p>"))
         elif sid == "comparison":
             c = summary["comparison"]
             p.append(f"<p>Compared with <code>{e(c['path'])}</code> ({e(c['method'])}, {c['points']} points) at "
@@ -241,6 +277,8 @@ def render_markdown(summary: dict, scenario_yaml: str) -> str:
                                   "window (equivalent extreme-value distribution of W).", ""] + table("first-passage"),
         "levels": lambda: ["Extreme value W over the evaluation window that is kept to with the given "
                            "probability.", ""] + table("levels"),
+        "ride": lambda: [RIDE_TEXT, ""] + (table("ride") if tables["ride"][1] else
+                                           ["Not available: the histories hold no Sperling index.", ""]),
         "comparison": lambda: [f"Compared with `{summary['comparison']['path']}` ({summary['comparison']['method']}, "
                                f"{summary['comparison']['points']} points) at s = "
                                f"{summary['comparison']['section_position_m']:g} m.", ""] + table("comparison"),
@@ -251,9 +289,10 @@ def render_markdown(summary: dict, scenario_yaml: str) -> str:
                           + summary["files"].get("tables", [])] + [""],
         "scenario": lambda: ["```yaml", scenario_yaml.rstrip("\n"), "```", ""],
     }  # fmt: skip
-    for sid, title in SECTIONS:
-        if sid == "comparison" and summary.get("comparison") is None:
-            continue
+    p += table("matrix")
+    shown = [(sid, title) for sid, title in SECTIONS if not (sid == "comparison" and summary.get("comparison") is None)]
+    p += ["Contents: " + " · ".join(f"[{title}](#{sid})" for sid, title in shown), ""]
+    for sid, title in shown:
         p += [f'<a id="{sid}"></a>', "", f"## {title}", ""] + lines[sid]()
     return "\n".join(p)
 
