@@ -86,13 +86,13 @@ def _tree(directory: Path) -> dict[str, str]:
     return {str(p.relative_to(directory)): _sha(p) for p in sorted(directory.rglob("*")) if p.is_file()}
 
 
-def _one_error_line(proc: subprocess.CompletedProcess, *texts: str) -> None:
-    """Exit 2 and exactly one ``error:`` line on stderr, naming ``texts``."""
-    assert proc.returncode == 2, (proc.returncode, proc.stderr[-2000:])
+def _one_error_line(proc: subprocess.CompletedProcess, *texts: str, where: str = "") -> None:
+    """Exit 2 and exactly one ``error:`` line on stderr, naming ``texts`` (``where``: the fault point)."""
+    assert proc.returncode == 2, (where, proc.returncode, proc.stderr[-2000:])
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and not ln.startswith(("simulate:", "evolve:"))]
-    assert len(lines) == 1 and lines[0].startswith("error:"), proc.stderr[-2000:]
+    assert len(lines) == 1 and lines[0].startswith("error:"), (where, proc.stderr[-2000:])
     for text in texts:
-        assert text in lines[0], lines[0]
+        assert text in lines[0], (where, lines[0])
 
 
 def _same_results(a: Path, b: Path) -> bool:
@@ -172,7 +172,7 @@ def test_a_full_disk_during_simulate_loses_no_finished_sample(enospc, study, tmp
                                  retry=False, fail="()")
         proc = subprocess.run([sys.executable, "-c", script], env=_faulty_env(enospc, out_dir, budget),
                               capture_output=True, text=True, timeout=300)
-        _one_error_line(proc, "disk full")
+        _one_error_line(proc, "disk full", where=f"budget {budget} B, jobs {jobs}")
         struck += 1
         # space freed: --resume finishes the study, and the result is the undisturbed one
         again = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
@@ -201,7 +201,7 @@ def test_a_full_disk_while_retrying_failed_samples_keeps_the_finished_file(enosp
         shutil.copy(study / "failed.h5", out)
         proc = subprocess.run([sys.executable, "-c", script], env=_faulty_env(enospc, out_dir, budget),
                               capture_output=True, text=True, timeout=300)
-        _one_error_line(proc, "disk full")
+        _one_error_line(proc, "disk full", where=f"budget {budget} B")
         assert _sha(out) == original, f"the finished file changed after a full disk at byte {budget}"
         again = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
         assert again.returncode == 0, again.stderr[-2000:]
@@ -238,7 +238,7 @@ def test_a_full_disk_in_sample_evolve_and_report_keeps_the_old_output(enospc, st
     for budget in sorted(int(b) for b in rng.uniform(0, total, tries)):
         proc = subprocess.run(argv, env=_faulty_env(enospc, out_dir, budget), capture_output=True, text=True,
                               timeout=300)
-        _one_error_line(proc, "disk full")
+        _one_error_line(proc, "disk full", where=f"{stage}, budget {budget} B")
         assert _tree(out_dir) == before, f"{stage}: old output altered or temporary files left at byte {budget}"
         assert not list(out_dir.glob("*.lock"))
     _tally(f"disk-full {stage}", tries, tries, bytes_per_run=total)

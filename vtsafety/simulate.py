@@ -5,8 +5,10 @@ runner object), return plain arrays, and never raise: each sample comes back as 
 :class:`SampleOutcome` with a status, so one bad sample does not abort the batch.  Results are
 written as they arrive, in the resume-safe order data → flush → status → flush, into
 ``NAME.partial``; when every sample has a status the file is marked complete and renamed onto
-``NAME``.  ``resume=True`` continues a ``.partial`` file (or reopens a finished file to run the
-samples it lacks) and never recomputes a finished sample.  A sample's result depends only on its
+``NAME``.  ``resume=True`` continues a ``.partial`` file (or a finished file lacking samples) and
+never recomputes a finished sample: the finished samples are first copied into a new file, so
+that nothing is written into a file whose writer was stopped mid-way (by a kill or a full disk,
+after which HDF5 may have left its structure half-updated).  A sample's result depends only on its
 point and speed, so the file is bit-identical whatever the worker count, backend or resume history.
 
 histories.h5 layout (``vts_kind = "histories"``; see the README for the full table):
@@ -25,7 +27,6 @@ import contextlib
 import dataclasses
 import math
 import os
-import shutil
 import time
 import traceback
 from pathlib import Path
@@ -326,7 +327,7 @@ class _HistoriesWriter:
     def _flush(self) -> None:
         try:
             self.f.flush()
-        except (OSError, RuntimeError) as exc:
+        except (OSError, RuntimeError, ValueError) as exc:
             raise h5io.write_failed(self.path, exc) from None
 
     def write(self, outcomes: Iterable[SampleOutcome]) -> tuple[int, int]:
@@ -346,7 +347,7 @@ class _HistoriesWriter:
                         for name, value in (o.scalars or {}).items():
                             if name in self.scalars:
                                 self.scalars[name][o.speed_index, o.point] = value
-            except (OSError, RuntimeError) as exc:
+            except (OSError, RuntimeError, ValueError) as exc:
                 raise h5io.write_failed(self.path, exc) from None
             self._flush()  # the data are on disk before any status vouches for them
             ok = failed = 0
@@ -358,7 +359,7 @@ class _HistoriesWriter:
                     self.status[o.speed_index, o.point] = o.status
                     ok += o.status == STATUS_OK
                     failed += o.status == STATUS_FAILED
-            except (OSError, RuntimeError) as exc:
+            except (OSError, RuntimeError, ValueError) as exc:
                 raise h5io.write_failed(self.path, exc) from None
             self._flush()
         except StoreError as exc:
@@ -570,19 +571,15 @@ def simulate_file(
                         lacking &= keep[None, :]
                     if not lacking.any():  # nothing to do: leave the finished file untouched
                         return _summary(output, status, speeds, _reasons(output), 0, int(status.size), start)
-                    # work on a copy of the finished file: it stays in place, whole, until the copy
-                    # holds everything and replaces it (a kill in between leaves both usable)
-                    h5io.check_free_space(output, output.stat().st_size + 2**20)
-                    tmp = _temporary_beside(partial)
-                    try:
-                        shutil.copy2(output, tmp)
-                        os.replace(tmp, partial)
-                    except OSError as exc:
-                        raise h5io.write_failed(partial, exc) from None
-                    finally:
-                        tmp.unlink(missing_ok=True)
+                    # work on a new file holding the finished file's samples: the finished file stays
+                    # in place, whole, until the new one holds everything and replaces it
+                    _rebuild(output, partial, samples, speeds, spec, positions, force)
                 else:
                     resume = False
+            else:
+                # never write into a file whose writer stopped (a kill, a full disk): HDF5 may have
+                # left its structure half-updated.  Its finished samples go into a new file.
+                _rebuild(partial, partial, samples, speeds, spec, positions, force)
         if not resume:
             h5io.check_output_path(output, force=force, kind="histories")
             # uncompressed upper bound of the histories plus 1 MiB of metadata
@@ -598,7 +595,7 @@ def simulate_file(
             try:
                 _create_histories(tmp, samples, speeds, spec, positions)
                 os.replace(tmp, partial)
-            except (OSError, RuntimeError) as exc:
+            except (OSError, RuntimeError, ValueError) as exc:
                 raise h5io.write_failed(partial, exc) from None
             finally:
                 tmp.unlink(missing_ok=True)
@@ -621,6 +618,57 @@ def simulate_file(
         else:
             where = partial
         return _summary(where, final, speeds, reasons, done, skipped, start)
+
+
+def _rebuild(source: Path, partial: Path, samples: SampleSet, speeds, spec: ChannelSpec, positions,
+             force: bool) -> None:
+    """Write ``partial`` anew (under a temporary name, renamed at the end) with every sample that
+    ``source`` records as finished or failed, copied bit for bit.
+
+    A sample whose stored row fails its checksum is left out (it runs again), so only what the
+    file vouches for and can prove is kept.  ``source`` is never written to; a failure (a full disk)
+    leaves it as it was.
+    """
+    h5io.check_free_space(partial, source.stat().st_size + 2**20)
+    tmp = _temporary_beside(partial)
+    try:
+        with h5io.open_checked(source, skip=("histories",)) as old:
+            _check_resumable(old, source, samples, speeds, spec, force)
+            status = old["status"][()]
+            reasons = old["status_reason"][()]
+            wall = old["wall_time"][()] if "wall_time" in old else np.zeros(status.shape)
+            scalars = {name: old[name][()] for name, _u, _d in spec.scalars if name in old}
+            emax, emin = old["extreme_max"][()], old["extreme_min"][()]
+            rows = old["histories"]
+            _create_histories(tmp, samples, speeds, spec, positions)
+            new = h5io.open_checked(tmp, "r+")
+            try:
+                writer = _HistoriesWriter(new, tmp, scalars)
+                batch: list[SampleOutcome] = []
+                for s, k in zip(*np.nonzero(status != STATUS_NOT_RUN)):
+                    state, hist = int(status[s, k]), None
+                    if state == STATUS_OK:
+                        try:
+                            hist = rows[s, k]
+                        except StoreError:
+                            continue  # the row cannot prove its content: the sample runs again
+                    reason = reasons[s, k]
+                    reason = reason.decode("utf-8", errors="replace") if isinstance(reason, bytes) else str(reason)
+                    batch.append(SampleOutcome(int(s), int(k), state, reason, hist, emax[s, k], emin[s, k],
+                                               float(wall[s, k]),
+                                               {n: v[s, k] for n, v in scalars.items()} if hist is not None else None))
+                    if len(batch) == 64:
+                        writer.write(batch)
+                        batch = []
+                if batch:
+                    writer.write(batch)
+            finally:
+                new.close()
+        os.replace(tmp, partial)
+    except (OSError, RuntimeError, ValueError) as exc:
+        raise h5io.write_failed(partial, exc) from None
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def _temporary_beside(path: Path) -> Path:
@@ -723,7 +771,7 @@ def _fill(partial: Path, samples: SampleSet, speeds, spec: ChannelSpec, position
             f.attrs["complete"] = complete
             f.flush()
             f.close()
-        except (OSError, RuntimeError) as exc:
+        except (OSError, RuntimeError, ValueError) as exc:
             raise h5io.write_failed(partial, exc) from None
     finally:
         if f.id.valid:

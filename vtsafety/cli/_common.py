@@ -113,7 +113,7 @@ def handle_errors(func):
         except MemoryError:
             raise fail("out of memory (a memory limit such as ulimit -v, or the machine's memory); finished "
                        "outputs are kept, and a simulate run can continue with --resume", EXIT_USAGE) from None
-        except (OSError, RuntimeError) as exc:  # h5py reports some failed writes as RuntimeError
+        except (OSError, RuntimeError, ValueError) as exc:  # h5py reports failed writes as any of these
             from vtsafety.io.hdf5 import disk_full
 
             if disk_full(exc):

@@ -326,7 +326,7 @@ def atomic_output(path: str | os.PathLike, *, force: bool, kind: str | None = No
                 f.attrs["complete"] = True
                 f.flush()
                 f.close()
-            except (OSError, RuntimeError) as exc:
+            except (OSError, RuntimeError, ValueError) as exc:
                 raise write_failed(path, exc) from None
             if path.exists() and not force:  # re-checked: something may have created it meanwhile
                 raise StoreError(f"{path}: output exists; pass --force to replace it")
@@ -336,7 +336,7 @@ def atomic_output(path: str | os.PathLike, *, force: bool, kind: str | None = No
                 f.close()
             with contextlib.suppress(OSError):
                 partial.unlink()
-            if isinstance(exc, OSError) and disk_full(exc):
+            if isinstance(exc, Exception) and disk_full(exc):  # h5py: OSError, RuntimeError or ValueError
                 raise write_failed(path, exc) from None
             raise
 
