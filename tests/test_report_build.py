@@ -445,3 +445,25 @@ def test_ride_comfort_is_reported_with_its_weighted_statistics(tmp_path):
     page = (out / "index.html").read_text()
     assert 'id="ride"' in page and "fails (W &gt;= 3.0)" in page
     assert '<table class="matrix">' in page and 'href="#first-passage"' in page
+
+
+def test_every_figure_has_its_data_beside_it(files):
+    summary = json.loads((files["report"] / "summary.json").read_text())
+    figures = summary["files"]["plots"]
+    assert figures
+    for fg in figures:
+        table = files["report"] / fg["csv"]
+        rows = list(csv.reader(table.open()))
+        assert len(rows) >= 3 and len(rows[0]) >= 2, fg["csv"]
+        assert any("[" in h for h in rows[0]), rows[0]  # units in the header
+        assert all(len(r) == len(rows[0]) for r in rows[1:])
+    page = (files["report"] / "index.html").read_text()
+    assert page.count("data (CSV)") == len(figures)
+
+
+def test_axis_labels_name_the_quantity_with_typeset_units():
+    from vtsafety.report.plots import pretty_units, quantity
+
+    assert quantity("derailment_left") == "derailment coefficient Q/P, left"
+    assert quantity("wheelset_lateral_force") == "wheelset lateral force H"
+    assert pretty_units("m/s^2") == "m/s²"

@@ -449,7 +449,10 @@ def _make_plots(pdir: Path, ev: Evolution, other: Evolution | None, summary: dic
 
     def add(kind, name, s, files, caption):
         out.append({"kind": kind, "index": name, "speed_kmh": None if s is None else float(kmh[s]),
-                    "png": f"plots/{files[0].name}", "svg": f"plots/{files[1].name}", "caption": caption})  # fmt: skip
+                    "png": f"plots/{files[0].name}", "svg": f"plots/{files[1].name}",
+                    "csv": f"plots/{files[2].name}", "caption": caption})  # fmt: skip
+
+    speed_colour = {s: f"C{i % 10}" for i, s in enumerate(speed_rows)}  # one colour per speed in every figure
 
     for name in names:
         d = ev.indices[name]
@@ -458,22 +461,23 @@ def _make_plots(pdir: Path, ev: Evolution, other: Evolution | None, summary: dic
         slug = _slug(name)
         pos = float(ev.pdf_position[section])
         have = [s for s in speed_rows if np.all(np.isfinite(a["x"][s]))]  # no data: nothing to draw
-        curves = [(f"{kmh[s]:g} km/h", a["x"][s], a["cdf"][s, section]) for s in have]
+        curves = [(f"{kmh[s]:g} km/h", a["x"][s], a["cdf"][s, section],
+                   {"color": speed_colour[s], "band": a["cdf_band"][s] if ev.method == "mc" else None}) for s in have]
         files = plots.cdf_section(pdir / f"cdf_{slug}", title=f"{name}: CDF at s = {pos:g} m", units=d.units,
-                                  curves=curves, limit=lim)  # fmt: skip
+                                  curves=curves, limit=lim, name=name)  # fmt: skip
         add("cdf_section", name, None, files, f"{name}: cumulative distribution at the section s = {pos:g} m")
         for s in have:
             tag = speed_tag(kmh[s])
             files = plots.pdf_surface(pdir / f"pdf_{slug}_{tag}", title=f"{name} at {kmh[s]:g} km/h",
                                       units=d.units, positions=ev.pdf_position, x=a["x"][s], pdf=a["pdf"][s],
-                                      limit=lim)  # fmt: skip
+                                      limit=lim, name=name)  # fmt: skip
             add("pdf_surface", name, s, files, f"{name} at {kmh[s]:g} km/h: PDF p(x, s) along the mileage")
             band = (a["reliability_low"][s], a["reliability_high"][s]) if ev.method == "mc" else None
             files = plots.mileage(pdir / f"mileage_{slug}_{tag}", title=f"{name} at {kmh[s]:g} km/h",
                                   units=d.units, position=ev.position, mean=a["mean"][s], levels=ev.level,
                                   q_upper=a["quantile_upper"][s], q_lower=a["quantile_lower"][s],
                                   reliability=a["reliability"][s], band=band, required=required,
-                                  limit=lim)  # fmt: skip
+                                  limit=lim, name=name)  # fmt: skip
             add("mileage", name, s, files,
                 f"{name} at {kmh[s]:g} km/h: equal-probability curves and reliability along the mileage")
         if len(speed_rows) >= 2:
@@ -487,7 +491,7 @@ def _make_plots(pdir: Path, ev: Evolution, other: Evolution | None, summary: dic
             values = [(lab, v[order]) for lab, v in values]
             files = plots.speed_dependence(pdir / f"speed_{slug}", title=f"{name}: extreme value versus speed",
                                            units=d.extreme_units, speed_kmh=kmh[list(speed_rows)][order],
-                                           values=values, limit_value=d.extreme_limit())  # fmt: skip
+                                           values=values, limit_value=d.extreme_limit(), name=name)  # fmt: skip
             add("speed", name, None, files,
                 f"{name}: extreme value over the window at 68.3/95.4/99.7 % probability versus speed")
         if other is not None:
@@ -499,12 +503,18 @@ def _make_plots(pdir: Path, ev: Evolution, other: Evolution | None, summary: dic
                     continue
                 diff = cmp_rows[float(kmh[s])]["max_cdf_difference"]
                 dtxt = "n/a" if diff is None else f"{diff:.4f}"
-                curves.append((f"{_label(ev.method)} {kmh[s]:g} km/h ({ev.n_point} points)", a["x"][s], a["cdf"][s, section]))
+                # both curves of a speed in its colour: the main file solid, the compared one dashed,
+                # a Monte Carlo curve with its DKW band
+                curves.append((f"{_label(ev.method)} {kmh[s]:g} km/h ({ev.n_point} points)", a["x"][s],
+                               a["cdf"][s, section], {"color": speed_colour[s],
+                                                      "band": a["cdf_band"][s] if ev.method == "mc" else None}))
                 curves.append((f"{_label(other.method)} {kmh[s]:g} km/h ({other.n_point} points), max diff {dtxt}",
-                               b["x"][t], b["cdf"][t, o_section]))  # fmt: skip
+                               b["x"][t], b["cdf"][t, o_section],
+                               {"color": speed_colour[s], "linestyle": "--",
+                                "band": b["cdf_band"][t] if other.method == "mc" else None}))  # fmt: skip
             files = plots.cdf_section(pdir / f"compare_{slug}",
                                       title=f"{name}: {_label(ev.method)} against {_label(other.method)} at s = {pos:g} m",
-                                      units=d.units, curves=curves, limit=lim)  # fmt: skip
+                                      units=d.units, curves=curves, limit=lim, name=name)  # fmt: skip
             add("compare", name, None, files,
                 f"{name}: {_label(ev.method)} and {_label(other.method)} CDFs at s = {pos:g} m")
     return out

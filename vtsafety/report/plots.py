@@ -38,15 +38,54 @@ def _figure(rows: int = 1, cols: int = 1, size=(7.0, 4.2)):
     return fig, axes
 
 
-def _save(fig, stem: Path) -> list[Path]:
-    png, svg = stem.with_suffix(".png"), stem.with_suffix(".svg")
+def _save(fig, stem: Path, header: Sequence[str], rows: Sequence[Sequence]) -> list[Path]:
+    """PNG, SVG and the figure's data as CSV (``header`` with units; ``rows``), side by side."""
+    import csv
+
+    png, svg, table = stem.with_suffix(".png"), stem.with_suffix(".svg"), stem.with_suffix(".csv")
     fig.savefig(png, format="png")
     fig.savefig(svg, format="svg")
-    return [png, svg]
+    with open(table, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows([("" if isinstance(v, float) and not math.isfinite(v) else (f"{v:.10g}" if isinstance(v, float) else v))
+                     for v in row] for row in rows)
+    return [png, svg, table]
+
+
+def pretty_units(units: str) -> str:
+    """Units as printed on an axis: ``m/s^2`` -> ``m/s²``."""
+    return (units.replace("^-1", "⁻¹").replace("^2", "²").replace("^3", "³")) if units else units
 
 
 def _unit(units: str) -> str:
-    return "" if units in ("", "1") else f" [{units}]"
+    return "" if units in ("", "1", "-") else f" [{pretty_units(units)}]"
+
+
+#: Physical names of the safety indices for axis labels (by channel-name prefix).
+QUANTITY = (
+    ("load_reduction", "wheel load reduction ΔP/P"),
+    ("derailment", "derailment coefficient Q/P"),
+    ("wheelset_lateral_force", "wheelset lateral force H"),
+    ("carbody_acc_vertical", "car-body vertical acceleration"),
+    ("carbody_acc_lateral", "car-body lateral acceleration"),
+)
+
+
+def quantity(name: str) -> str:
+    """The physical name of index ``name`` (e.g. ``derailment_left`` -> ``derailment coefficient Q/P, left``)."""
+    for prefix, label in QUANTITY:
+        if name.startswith(prefix):
+            side = name[len(prefix):].strip("_")
+            return f"{label}, {side}" if side else label
+    return name.replace("_", " ")
+
+
+def _legend(ax, **kw) -> None:
+    """A legend beside the axes, never over the data."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kw)
 
 
 def _limit_lines(ax, kind: str, lower: float, upper: float, vertical: bool) -> None:
@@ -63,76 +102,106 @@ def _limit_lines(ax, kind: str, lower: float, upper: float, vertical: bool) -> N
 
 
 def pdf_surface(stem: Path, *, title: str, units: str, positions: np.ndarray, x: np.ndarray,
-                pdf: np.ndarray, limit: tuple[str, float, float], n_slices: int = 5) -> list[Path]:  # fmt: skip
+                pdf: np.ndarray, limit: tuple[str, float, float], n_slices: int = 5, name: str = "x") -> list[Path]:  # fmt: skip
     """PDF p(x, s) as a colour map over mileage s and index x, with slices at a few sections.
 
     ``positions`` float64[n_pdf] [m], ``x`` float64[n_grid] [unit], ``pdf`` float64[n_pdf, n_grid].
+    The CSV holds the slices: x and p(x) at each sliced section.
     """
-    fig, ax = _figure(1, 2, size=(10.0, 4.2))
+    fig, ax = _figure(1, 2, size=(11.0, 4.2))
     a0, a1 = ax[0, 0], ax[0, 1]
     p = np.where(np.isfinite(pdf), np.clip(pdf, 0.0, None), 0.0)
+    density = _unit(f"1/({units})" if units not in ("", "1") else "")
+    label = quantity(name) + _unit(units)
     if positions.size >= 2:
         mesh = a0.pcolormesh(positions, x, p.T, shading="nearest", cmap="viridis", rasterized=True)
-        fig.colorbar(mesh, ax=a0, label="p(x, s)" + _unit(f"1/({units})" if units not in ("", "1") else ""))
+        fig.colorbar(mesh, ax=a0, label="p(x, s)" + density)
     else:
         a0.plot(x, p[0])
     a0.set_xlabel("mileage s [m]")
-    a0.set_ylabel("index x" + _unit(units))
+    a0.set_ylabel(label)
     a0.set_title("PDF surface")
     _limit_lines(a0, *limit, vertical=False)
     rows = np.unique(np.linspace(0, positions.size - 1, min(n_slices, positions.size)).round().astype(int))
     for r in rows:
         a1.plot(x, p[r], linewidth=1.0, label=f"s = {positions[r]:.6g} m")
     _limit_lines(a1, *limit, vertical=True)
-    a1.set_xlabel("index x" + _unit(units))
-    a1.set_ylabel("p(x)")
+    a1.set_xlabel(label)
+    a1.set_ylabel("p(x)" + density)
     a1.set_title("PDF slices")
-    a1.legend(fontsize="small")
+    _legend(a1)
     fig.suptitle(title)
-    return _save(fig, stem)
+    header = [f"x [{units or '1'}]"] + [f"p(x) at s = {positions[r]:.6g} m [1/({units or '1'})]" for r in rows]
+    return _save(fig, stem, header, [[float(x[j])] + [float(p[r, j]) for r in rows] for j in range(x.size)])
 
 
-def cdf_section(stem: Path, *, title: str, units: str, curves: Sequence[tuple[str, np.ndarray, np.ndarray]],
-                limit: tuple[str, float, float]) -> list[Path]:  # fmt: skip
-    """CDFs F(x) at one section, one curve per (label, x, F)."""
-    fig, ax = _figure()
+def cdf_section(stem: Path, *, title: str, units: str, curves: Sequence[tuple], limit: tuple[str, float, float],
+                name: str = "x") -> list[Path]:  # fmt: skip
+    """CDFs F(x) at one section, one curve per ``(label, x, F)`` or ``(label, x, F, style)``.
+
+    ``style`` may set ``color`` and ``linestyle`` (curves of one speed share a colour) and
+    ``band``, the half-width of a confidence band drawn around the curve (Monte Carlo: the DKW
+    band).  The CSV is long: curve, x, F (and the band).
+    """
+    fig, ax = _figure(size=(8.5, 4.4))
     a = ax[0, 0]
-    for label, x, f in curves:
-        a.plot(x, f, linewidth=1.3, label=label)
+    rows = []
+    for curve in curves:
+        label, x, f = curve[:3]
+        style = dict(curve[3]) if len(curve) > 3 else {}
+        band = style.pop("band", None)
+        (line,) = a.plot(x, f, linewidth=1.3, label=label, **style)
+        if band is not None and math.isfinite(band) and band > 0:
+            a.fill_between(x, np.clip(f - band, 0, 1), np.clip(f + band, 0, 1), color=line.get_color(), alpha=0.15,
+                           linewidth=0, label=f"DKW band ±{band:.3f}")
+        rows += [[label, float(xi), float(fi), float(band) if band is not None else math.nan] for xi, fi in zip(x, f)]
     _limit_lines(a, *limit, vertical=True)
-    a.set_ylim(-0.02, 1.02)
-    a.set_xlabel("index x" + _unit(units))
+    a.set_ylim(0.0, 1.0)
+    a.set_xlabel(quantity(name) + _unit(units))
     a.set_ylabel("F(x)")
     a.grid(alpha=0.3)
-    a.legend(fontsize="small")
+    _legend(a)
     a.set_title(title)
-    return _save(fig, stem)
+    return _save(fig, stem, ["curve", f"x [{units or '1'}]", "F", "band half-width"], rows)
 
 
 def mileage(stem: Path, *, title: str, units: str, position: np.ndarray, mean: np.ndarray,
             levels: np.ndarray, q_upper: np.ndarray, q_lower: np.ndarray, reliability: np.ndarray,
             band: tuple[np.ndarray, np.ndarray] | None, required: float,
-            limit: tuple[str, float, float]) -> list[Path]:  # fmt: skip
+            limit: tuple[str, float, float], name: str = "x") -> list[Path]:  # fmt: skip
     """Equal-probability curves and instantaneous reliability along the mileage (paper Fig. 13)."""
-    fig, ax = _figure(2, 1, size=(8.0, 6.0))
+    fig, ax = _figure(2, 1, size=(9.0, 6.0))
     a0, a1 = ax[0, 0], ax[1, 0]
     a0.plot(position, mean, color="black", linewidth=1.0, label="mean")
     colours = ("tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown", "tab:gray")
+    header = ["position [m]", f"mean [{units or '1'}]"]
+    columns = [position, mean]
     for i, q in enumerate(levels):
         c = colours[i % len(colours)]
-        a0.plot(position, q_upper[i], color=c, linewidth=1.0, label=f"F = {q:g}")
-        a0.plot(position, q_lower[i], color=c, linewidth=1.0, linestyle=":", label=f"F = {1 - q:.4g}")
+        lower = 1.0 - q
+        a0.plot(position, q_upper[i], color=c, linewidth=1.0, label=f"F = {q:g}" if abs(lower - q) < 1e-12
+                else f"F = {q:g} (solid) / {lower:.4g} (dotted)")
+        header.append(f"x at F = {q:g} [{units or '1'}]")
+        columns.append(q_upper[i])
+        if abs(lower - q) > 1e-12:  # F = 0.5 is one curve, not two
+            a0.plot(position, q_lower[i], color=c, linewidth=1.0, linestyle=":")
+            header.append(f"x at F = {lower:.4g} [{units or '1'}]")
+            columns.append(q_lower[i])
     _limit_lines(a0, *limit, vertical=False)
-    a0.set_ylabel("index x" + _unit(units))
+    a0.set_ylabel(quantity(name) + _unit(units))
     a0.set_title("equal-probability curves")
-    a0.legend(fontsize="x-small", ncol=2)
+    _legend(a0)
     a0.grid(alpha=0.3)
     if np.any(np.isfinite(reliability)):
         a1.plot(position, reliability, color="tab:blue", linewidth=1.2, label="P(within limit)")
         if band is not None and np.any(np.isfinite(band[0])):
             a1.fill_between(position, band[0], band[1], color="tab:blue", alpha=0.2, label="confidence band")
         a1.axhline(required, color="crimson", linestyle="--", linewidth=1.0, label=f"required {required:g}")
-        a1.legend(fontsize="small")
+        low = float(np.nanmin(np.concatenate([reliability, [required]] + ([band[0]] if band is not None else []))))
+        bottom = max(0.0, low - 0.1 * (1.0 - low) - 1e-4)
+        a1.set_ylim(bottom, 1.0 + 0.02 * (1.0 - bottom))  # a probability: the axis ends just above 1
+        a1.set_yticks([t for t in a1.get_yticks() if bottom <= t <= 1.0])
+        _legend(a1)
     else:
         a1.text(0.5, 0.5, "no limit: no reliability", ha="center", va="center", transform=a1.transAxes)
     a1.set_xlabel("mileage s [m]")
@@ -140,24 +209,28 @@ def mileage(stem: Path, *, title: str, units: str, position: np.ndarray, mean: n
     a1.set_title("reliability along the mileage")
     a1.grid(alpha=0.3)
     fig.suptitle(title)
-    return _save(fig, stem)
+    header.append("reliability")
+    columns.append(reliability)
+    return _save(fig, stem, header, [[float(c[j]) for c in columns] for j in range(position.size)])
 
 
 def speed_dependence(stem: Path, *, title: str, units: str, speed_kmh: np.ndarray,
-                     values: Sequence[tuple[str, np.ndarray]], limit_value: float) -> list[Path]:  # fmt: skip
+                     values: Sequence[tuple[str, np.ndarray]], limit_value: float, name: str = "x") -> list[Path]:  # fmt: skip
     """Extreme value at several probabilities versus speed (paper Fig. 14)."""
-    fig, ax = _figure()
+    fig, ax = _figure(size=(8.0, 4.2))
     a = ax[0, 0]
     for label, v in values:
         a.plot(speed_kmh, v, marker="o", linewidth=1.2, label=label)
     if math.isfinite(limit_value):
         a.axhline(limit_value, color="crimson", linestyle="--", linewidth=1.0, label="limit")
     a.set_xlabel("speed [km/h]")
-    a.set_ylabel("extreme value W" + _unit(units))
+    a.set_ylabel(f"extreme value of the {quantity(name)}" + _unit(units))
     a.grid(alpha=0.3)
-    a.legend(fontsize="small")
+    _legend(a)
     a.set_title(title)
-    return _save(fig, stem)
+    header = ["speed [km/h]"] + [f"W at {label} [{units or '1'}]" for label, _v in values]
+    return _save(fig, stem, header, [[float(v)] + [float(col[i]) for _l, col in values] for i, v in enumerate(speed_kmh)])
 
 
-__all__ = ["cdf_section", "mileage", "pdf_surface", "require_matplotlib", "speed_dependence"]
+__all__ = ["cdf_section", "mileage", "pdf_surface", "pretty_units", "quantity", "require_matplotlib",
+           "speed_dependence"]

@@ -232,8 +232,9 @@ def render_html(summary: dict, scenario_yaml: str) -> str:
             if not figs:
                 p.append("<p>No figures (built without plots).</p>")
             for fg in figs:
+                data = f', <a href="{e(fg["csv"])}">data (CSV)</a>' if fg.get("csv") else ""
                 p.append(f'<figure><img src="{e(fg["png"])}" alt="{e(fg["caption"])}"><figcaption>{e(fg["caption"])} '
-                         f'(<a href="{e(fg["svg"])}">SVG</a>)</figcaption></figure>')  # fmt: skip
+                         f'(<a href="{e(fg["svg"])}">SVG</a>{data})</figcaption></figure>')  # fmt: skip
         elif sid == "files":
             links = ["summary.json", summary["files"].get("scenario", "scenario.yaml")] + summary["files"].get("tables", [])
             p.append("<ul>" + "".join(f'<li><a href="{e(x)}">{e(x)}</a></li>' for x in links) + "</ul>")
@@ -283,7 +284,9 @@ def render_markdown(summary: dict, scenario_yaml: str) -> str:
                                f"{summary['comparison']['points']} points) at s = "
                                f"{summary['comparison']['section_position_m']:g} m.", ""] + table("comparison"),
         "figures": lambda: [x for fg in summary["files"].get("plots", [])
-                            for x in (f"![{fg['caption']}]({fg['png']})", "", f"*{fg['caption']}* ([SVG]({fg['svg']}))", "")]
+                            for x in (f"![{fg['caption']}]({fg['png']})", "",
+                                      f"*{fg['caption']}* ([SVG]({fg['svg']})"
+                                      + (f", [data (CSV)]({fg['csv']})" if fg.get("csv") else "") + ")", "")]
         or ["No figures (built without plots).", ""],
         "files": lambda: [f"- [{x}]({x})" for x in ["summary.json", summary["files"].get("scenario", "scenario.yaml")]
                           + summary["files"].get("tables", [])] + [""],
