@@ -467,3 +467,33 @@ def test_axis_labels_name_the_quantity_with_typeset_units():
     assert quantity("derailment_left") == "derailment coefficient Q/P, left"
     assert quantity("wheelset_lateral_force") == "wheelset lateral force H"
     assert pretty_units("m/s^2") == "m/s²"
+
+
+def test_several_compared_files_give_the_figure_12_layout_and_a_table(files, tmp_path):
+    # PDEM of 64 and of 128 points against a Monte Carlo reference given as the report's input
+    pdem_128 = _evolution(tmp_path, "pdem128", 128, 3, "pdem")
+    out = tmp_path / "fig12"
+    res = CliRunner().invoke(app, ["report", str(files["mc"]), "-o", str(out), "--compare",
+                                   f"{files['pdem']},{pdem_128}", "-q"])
+    assert res.exit_code == 0, res.output
+    summary = _summary(out)
+    assert [c["points"] for c in summary["comparisons"]] == [64, 128]
+    assert summary["comparison"] == summary["comparisons"][0]
+    n_idx, n_speed = len(summary["indices"]), len(summary["speeds"])
+    rows = list(csv.DictReader((out / "tables" / "compare_all.csv").open()))
+    assert len(rows) == 2 * n_idx * n_speed
+    # each row is the CDF difference of that file, as its own single comparison gives it
+    single = tmp_path / "single"
+    build_report(files["mc"], single, compare=pdem_128, plots=False)
+    one = {(r["index"], r["speed_kmh"]): r["max_cdf_difference"] for r in _summary(single)["comparison"]["results"]}
+    for r in rows:
+        if r["points"] == "128":
+            assert float(r["max_cdf_difference"]) == pytest.approx(one[(r["index"], float(r["speed_kmh"]))])
+    fig12 = [fg for fg in summary["files"]["plots"] if fg["kind"] == "fig12"]
+    assert len(fig12) == n_speed and all((out / fg["png"]).is_file() for fg in fig12)
+    page = (out / "index.html").read_text()
+    assert "paper Fig. 12" in page and "pdem 128 points" in page
+    # the same file twice, or the input itself, is refused
+    res = CliRunner().invoke(app, ["report", str(files["mc"]), "-o", str(tmp_path / "x"), "--compare",
+                                   str(files["pdem"]), "--compare", str(files["pdem"])])
+    assert res.exit_code == 2 and "given twice" in res.output

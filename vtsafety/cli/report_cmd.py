@@ -15,7 +15,7 @@ from vtsafety.cli._common import split_list as _split
 def report(
     evolution_file: Annotated[Path, typer.Argument(help="Evolution file (HDF5) from `vts evolve`.")],
     output: Annotated[Path, typer.Option("-o", "--output", help="Report directory to create.")],
-    compare: Annotated[Optional[Path], typer.Option("--compare", help="Second evolution file (e.g. Monte Carlo) of the same indices and speeds to compare CDFs with.")] = None,
+    compare: Annotated[Optional[list[str]], typer.Option("--compare", help="Evolution file(s) of the same indices and speeds to compare CDFs with (repeat or comma list); with two or more, the paper's Fig. 12 layout: e.g. a Monte Carlo file as the input and PDEM files of 100, 500 and 1000 points to compare.")] = None,
     fmt: Annotated[str, typer.Option("--format", help="Page format: html or md.")] = "html",
     indices: Annotated[Optional[list[str]], typer.Option("--indices", "-i", help="Indices to report (comma list or repeated); default all.")] = None,
     speeds: Annotated[Optional[list[str]], typer.Option("--speeds", help="Speeds to report in km/h (comma list); default all.")] = None,
@@ -44,8 +44,9 @@ def report(
         if not quiet:
             err_console.print(msg, markup=False, highlight=False)
 
+    compare_files = [Path(p) for p in _split(compare)] or None
     out = build_report(
-        evolution_file, output, compare=compare, fmt=fmt, force=force, indices=_split(indices) or None,
+        evolution_file, output, compare=compare_files, fmt=fmt, force=force, indices=_split(indices) or None,
         speeds=speed_values, section=section, required_reliability=required, plots=not no_plots, log=log,
     )  # fmt: skip
     if not quiet:
@@ -53,10 +54,10 @@ def report(
         lim = {d["name"]: d["limit"]["text"] for d in summary["indices"]}
         for r in summary["results"]:
             err_console.print(verdict_line(r, summary, lim[r["index"]]), markup=False, highlight=False)
-        c = summary.get("comparison")
-        if c is not None:
+        for c in summary.get("comparisons") or ([summary["comparison"]] if summary.get("comparison") else []):
             for name, d in c["max_cdf_difference"].items():
                 txt = "n/a" if d is None else f"{d:.4f}"
-                err_console.print(f"compare {name}: max CDF difference {txt}", markup=False, highlight=False)
+                err_console.print(f"compare {Path(c['path']).name} ({c['method']}, {c['points']} points) {name}: "
+                                  f"max CDF difference {txt}", markup=False, highlight=False)
         err_console.print(f"overall: {summary['overall']['verdict'].upper()}", markup=False, highlight=False)
     typer.echo(str(out))

@@ -432,6 +432,12 @@ def _write_tables(tdir: Path, summary: dict) -> list[Path]:
         files.append(_csv(tdir / "compare.csv",
                           ["index", "speed_kmh", "section_m", "max_cdf_difference", "at_x", "mc_cdf_band",
                            "first_passage_reliability", "compare_first_passage_reliability"], rows))  # fmt: skip
+    if len(summary.get("comparisons") or []) >= 2:
+        rows = [[c["path"], c["method"], c["points"], r["index"], r["speed_kmh"], c["section_position_m"],
+                 r["max_cdf_difference"], r["at_x"], r["mc_cdf_band"]]
+                for c in summary["comparisons"] for r in c["results"]]  # fmt: skip
+        files.append(_csv(tdir / "compare_all.csv", ["file", "method", "points", "index", "speed_kmh", "section_m",
+                                                     "max_cdf_difference", "at_x", "mc_cdf_band"], rows))
     return files
 
 
@@ -520,6 +526,42 @@ def _make_plots(pdir: Path, ev: Evolution, other: Evolution | None, summary: dic
     return out
 
 
+def _figure_12(pdir: Path, ev: Evolution, others, summary: dict, names, speed_rows, section: int) -> list[dict]:
+    """The paper's Fig. 12 layout: per speed, one panel per index with the CDF at the section of
+    this file (with its DKW band when it is Monte Carlo) and of every compared file."""
+    from vtsafety.report import plots
+
+    pos = float(ev.pdf_position[section])
+    kmh = to_kmh(ev.speed)
+    out = []
+    for j, s in enumerate(speed_rows):
+        panels = []
+        for name in names:
+            a = ev.indices[name].arrays
+            curves = [(f"{_label(ev.method)} ({ev.n_point} points)", a["x"][s], a["cdf"][s, section],
+                       {"color": "black", "band": a["cdf_band"][s] if ev.method == "mc" else None})]
+            for i, (o, rows) in enumerate(others):
+                b = o.indices[name].arrays
+                t = rows[j]
+                o_sec = int(np.argmin(np.abs(o.pdf_position - pos)))
+                diff = next(r["max_cdf_difference"] for r in summary["comparisons"][i]["results"]
+                            if r["index"] == name and r["speed_kmh"] == float(kmh[s]))
+                dtxt = "n/a" if diff is None else f"{diff:.3f}"
+                curves.append((f"{_label(o.method)} ({o.n_point} points, {o.path.name}), max |ΔF| {dtxt}",
+                               b["x"][t], b["cdf"][t, o_sec],
+                               {"color": f"C{i % 10}", "linestyle": "--",
+                                "band": b["cdf_band"][t] if o.method == "mc" else None}))  # fmt: skip
+            d = ev.indices[name]
+            panels.append((name, d.units, curves, (d.limit_kind, d.limit_lower, d.limit_upper)))
+        tag = speed_tag(kmh[s])
+        files = plots.cdf_panels(pdir / f"fig12_{tag}", title=f"CDFs at s = {pos:g} m, {kmh[s]:g} km/h", panels=panels)
+        out.append({"kind": "fig12", "index": "all", "speed_kmh": float(kmh[s]), "png": f"plots/{files[0].name}",
+                    "svg": f"plots/{files[1].name}", "csv": f"plots/{files[2].name}",
+                    "caption": f"CDF of every index at s = {pos:g} m, {kmh[s]:g} km/h: {_label(ev.method)} "
+                               f"({ev.n_point} points) and {len(others)} compared files (paper Fig. 12)"})
+    return out
+
+
 #: What a report directory holds; ``--force`` replaces only a directory of these (or an empty one).
 _REPORT_ENTRIES = {"index.html", "index.md", "summary.json", "scenario.yaml", "tables", "plots"}
 
@@ -584,7 +626,7 @@ def build_report(
     evolution_path: str | os.PathLike,
     output_dir: str | os.PathLike,
     *,
-    compare: str | os.PathLike | None = None,
+    compare: str | os.PathLike | Sequence[str | os.PathLike] | None = None,
     fmt: str = "html",
     force: bool = False,
     indices: Sequence[str] | None = None,
@@ -603,9 +645,11 @@ def build_report(
     output_dir : path
         Report directory to create (written under a unique temporary name, renamed at the end); an
         existing one is replaced with ``force`` only when it is a report directory.
-    compare : path, optional
-        A second evolution file of the same indices and speeds (typically Monte Carlo) whose
-        CDFs are put beside the main file's (paper Fig. 12).
+    compare : path or list of paths, optional
+        Evolution files of the same indices and speeds whose CDFs are put beside the main file's.
+        With two or more (e.g. PDEM with 100, 500 and 1000 points against a Monte Carlo main
+        file) the report adds the paper's Fig. 12 layout and a table of every file's largest CDF
+        difference from the main file (``tables/compare_all.csv``).
     fmt : {"html", "md"}
         Page format: ``index.html`` (offline, no network assets) or ``index.md``.
     force : bool
@@ -650,11 +694,19 @@ def build_report(
     speed_rows = select_speeds(ev, speeds)
     sec = section_row(ev, section)
     other = other_rows = None
-    if compare is not None:
-        if Path(compare).resolve() == Path(evolution_path).resolve():
-            raise StoreError(f"{compare}: the comparison file is the report's own input")
-        other = read_evolution(compare)
-        other_rows = check_comparable(ev, other, names, speed_rows)
+    compares = [] if compare is None else [compare] if isinstance(compare, (str, os.PathLike)) else list(compare)
+    seen = {Path(evolution_path).resolve()}
+    others: list[tuple[Evolution, list[int]]] = []
+    for path in compares:
+        if Path(path).resolve() == Path(evolution_path).resolve():
+            raise StoreError(f"{path}: the comparison file is the report's own input")
+        if Path(path).resolve() in seen:
+            raise StoreError(f"{path}: given twice to compare")
+        seen.add(Path(path).resolve())
+        o = read_evolution(path)
+        others.append((o, check_comparable(ev, o, names, speed_rows)))
+    if others:
+        other, other_rows = others[0]
     scen = scenario_info(ev.scenario_yaml)
     if scen["processing"] is not None and not str(ev.attrs.get("source_extremes", "")):
         scen["processing"] = {**scen["processing"], "extremes": (
@@ -672,6 +724,9 @@ def build_report(
     o_sec = None
     if other is not None:
         summary["comparison"], o_sec = _comparison(ev, other, names, speed_rows, other_rows, sec)
+        # every compared file against this one (paper Fig. 12: several PDEM point counts against one
+        # Monte Carlo reference, given as the report's own input)
+        summary["comparisons"] = [_comparison(ev, o, names, speed_rows, rows, sec)[0] for o, rows in others]
 
     from vtsafety.io.hdf5 import exclusive
 
@@ -691,6 +746,8 @@ def build_report(
             if plots:
                 say(f"report: drawing figures for {len(names)} index(es) at {len(speed_rows)} speed(s)")
                 figures = _make_plots(partial / "plots", ev, other, summary, names, speed_rows, other_rows, sec, o_sec)
+                if len(others) >= 2:
+                    figures += _figure_12(partial / "plots", ev, others, summary, names, speed_rows, sec)
             page = "index.html" if fmt == "html" else "index.md"
             summary["files"] = {
                 "index": page, "scenario": "scenario.yaml",

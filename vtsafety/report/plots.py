@@ -165,6 +165,37 @@ def cdf_section(stem: Path, *, title: str, units: str, curves: Sequence[tuple], 
     return _save(fig, stem, ["curve", f"x [{units or '1'}]", "F", "band half-width"], rows)
 
 
+def cdf_panels(stem: Path, *, title: str, panels: Sequence[tuple]) -> list[Path]:
+    """One CDF panel per ``(name, units, curves, limit)`` (curves as for :func:`cdf_section`),
+    in a grid of two columns, one legend per panel below it; the CSV is long: index, curve, x, F."""
+    n = len(panels)
+    cols = 2 if n > 1 else 1
+    rows_n = (n + cols - 1) // cols
+    fig, ax = _figure(rows_n, cols, size=(6.0 * cols, 3.6 * rows_n))
+    rows = []
+    for k, (name, units, curves, limit) in enumerate(panels):
+        a = ax[k // cols, k % cols]
+        for curve in curves:
+            label, x, f = curve[:3]
+            style = dict(curve[3]) if len(curve) > 3 else {}
+            band = style.pop("band", None)
+            (line,) = a.plot(x, f, linewidth=1.2, label=label, **style)
+            if band is not None and math.isfinite(band) and band > 0:
+                a.fill_between(x, np.clip(f - band, 0, 1), np.clip(f + band, 0, 1), color=line.get_color(),
+                               alpha=0.15, linewidth=0, label=f"DKW band ±{band:.3f}")
+            rows += [[name, label, float(xi), float(fi)] for xi, fi in zip(x, f)]
+        _limit_lines(a, *limit, vertical=True)
+        a.set_ylim(0.0, 1.0)
+        a.set_xlabel(quantity(name) + _unit(units))
+        a.set_ylabel("F(x)")
+        a.grid(alpha=0.3)
+        a.legend(fontsize="x-small", loc="lower right")
+    for k in range(n, rows_n * cols):
+        ax[k // cols, k % cols].set_visible(False)
+    fig.suptitle(title)
+    return _save(fig, stem, ["index", "curve", "x [index unit]", "F"], rows)
+
+
 def mileage(stem: Path, *, title: str, units: str, position: np.ndarray, mean: np.ndarray,
             levels: np.ndarray, q_upper: np.ndarray, q_lower: np.ndarray, reliability: np.ndarray,
             band: tuple[np.ndarray, np.ndarray] | None, required: float,
@@ -232,5 +263,5 @@ def speed_dependence(stem: Path, *, title: str, units: str, speed_kmh: np.ndarra
     return _save(fig, stem, header, [[float(v)] + [float(col[i]) for _l, col in values] for i, v in enumerate(speed_kmh)])
 
 
-__all__ = ["cdf_section", "mileage", "pdf_surface", "pretty_units", "quantity", "require_matplotlib",
+__all__ = ["cdf_panels", "cdf_section", "mileage", "pdf_surface", "pretty_units", "quantity", "require_matplotlib",
            "speed_dependence"]

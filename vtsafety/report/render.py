@@ -107,6 +107,16 @@ def _tables(summary: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
         rows = [[r["index"], f"{r['speed_kmh']:g} km/h", _f(r["max_cdf_difference"]), _g(r["at_x"]),
                  _f(r["mc_cdf_band"]), _f(r["first_passage_reliability"], 6),
                  _f(r["compare_first_passage_reliability"], 6)] for r in c["results"]]  # fmt: skip
+        many = summary.get("comparisons") or []
+        if len(many) >= 2:
+            by = [{(r["index"], r["speed_kmh"]): r for r in cm["results"]} for cm in many]
+            rows_all = []
+            for r in c["results"]:
+                key = (r["index"], r["speed_kmh"])
+                rows_all.append([r["index"], f"{r['speed_kmh']:g} km/h"]
+                                + [_f(b[key]["max_cdf_difference"]) for b in by] + [_f(r["mc_cdf_band"])])
+            out["comparison-all"] = (["index", "speed"] + [f"{cm['method']} {cm['points']} points" for cm in many]
+                                     + ["MC DKW band"], rows_all)  # fmt: skip
         out["comparison"] = (["index", "speed", "max |ΔF|", "at x", "MC DKW band", "first passage (this)",
                               "first passage (compared)"], rows)  # fmt: skip
     return out
@@ -227,6 +237,9 @@ def render_html(summary: dict, scenario_yaml: str) -> str:
             p.append(f"<p>Compared with <code>{e(c['path'])}</code> ({e(c['method'])}, {c['points']} points) at "
                      f"s = {c['section_position_m']:g} m: largest difference of the cumulative distributions.</p>"
                      + table("comparison"))  # fmt: skip
+            if "comparison-all" in tables:
+                p.append("<p>Largest CDF difference of every compared file from this report's input at the "
+                         "section (paper Fig. 12).</p>" + table("comparison-all"))
         elif sid == "figures":
             figs = summary["files"].get("plots", [])
             if not figs:
@@ -282,7 +295,9 @@ def render_markdown(summary: dict, scenario_yaml: str) -> str:
                                            ["Not available: the histories hold no Sperling index.", ""]),
         "comparison": lambda: [f"Compared with `{summary['comparison']['path']}` ({summary['comparison']['method']}, "
                                f"{summary['comparison']['points']} points) at s = "
-                               f"{summary['comparison']['section_position_m']:g} m.", ""] + table("comparison"),
+                               f"{summary['comparison']['section_position_m']:g} m.", ""] + table("comparison")
+        + (["Largest CDF difference of every compared file from this report's input at the section "
+            "(paper Fig. 12).", ""] + table("comparison-all") if "comparison-all" in tables else []),
         "figures": lambda: [x for fg in summary["files"].get("plots", [])
                             for x in (f"![{fg['caption']}]({fg['png']})", "",
                                       f"*{fg['caption']}* ([SVG]({fg['svg']})"
