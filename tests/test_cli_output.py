@@ -79,3 +79,31 @@ def test_progress_in_a_pipe_never_prints_nan(capsys):
         update(1, 8, 0)
     err = capsys.readouterr().err
     assert "nan" not in err and "ETA unknown" in err and "simulate: 1/8" in err
+
+
+def test_vts_plot_draws_one_sample_and_writes_its_data(tmp_path):
+    import csv
+
+    from _histories_factory import PAPER_CHANNELS, write_histories
+
+    x = np.arange(400) * 0.25
+    h = np.zeros((1, 3, 7, x.size))
+    h[0, :, :, :] = np.sin(2 * np.pi * x / 5.0)  # a 5 m wavelength: the PSD peaks at 0.2 1/m
+    status = np.array([[1, 1, 2]], dtype=np.int8)
+    src = write_histories(tmp_path / "h.h5", histories=h, probability=np.full(3, 1 / 3), channels=PAPER_CHANNELS,
+                          positions=x, status=status)
+    out = tmp_path / "run.png"
+    r = runner.invoke(app, ["plot", str(src), "-o", str(out), "--point", "1", "-c", "derailment_left"])
+    assert r.exit_code == 0, r.output
+    for suffix in (".png", ".svg", ".csv"):
+        assert out.with_suffix(suffix).is_file()
+    rows = list(csv.reader(out.with_suffix(".csv").open()))
+    assert rows[0] == ["position [m]", "derailment_left [1]"] and len(rows) == 1 + x.size
+    psd = list(csv.reader((tmp_path / "run.psd.csv").open()))
+    peak = max(psd[1:], key=lambda row: float(row[2]))
+    assert abs(float(peak[0]) - 0.2) < 0.02  # Welch resolution here: 1 / (nperseg x 0.25 m)
+    # errors are one line, exit 2
+    for argv, text in ((["-c", "no_such", "--force"], "no channel"), (["--point", "2", "--force"], "did not finish"),
+                       (["--point", "9", "--force"], "outside"), ([], "exists")):
+        r = runner.invoke(app, ["plot", str(src), "-o", str(out), *argv])
+        assert r.exit_code == 2 and text in r.output, (argv, r.output)

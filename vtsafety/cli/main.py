@@ -45,6 +45,7 @@ def _register() -> None:
         config_cmd,
         contact_cmd,
         evolve_cmd,
+        plot_cmd,
         report_cmd,
         run_cmd,
         sample_cmd,
@@ -59,6 +60,7 @@ def _register() -> None:
     app.command("report")(report_cmd.report)
     app.command("run")(run_cmd.run)
     app.command("contact")(contact_cmd.contact)
+    app.command("plot")(plot_cmd.plot)
 
 
 _register()
