@@ -117,3 +117,19 @@ def test_a_damaged_file_is_refused_by_the_readers(study, tmp_path):
         vts.open_evolution(bad)
     with pytest.raises(StoreError, match="is a evolution file|is an? evolution file|expected a histories"):
         vts.open_histories(study / "evolution.h5")
+
+
+@pytest.mark.timeout(600)
+def test_the_example_script_runs(tmp_path):
+    # examples/small_study.py (a jupytext percent script) runs the pipeline through the API and
+    # draws the paper's figures with xarray: it must keep working
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "examples" / "small_study.py"
+    proc = subprocess.run([sys.executable, str(script), str(tmp_path / "study")], capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for name in ("fig13_load_reduction_350kmh.png", "fig14_extremes.png", "sample_derailment_left.png",
+                 "report/index.html"):
+        assert (tmp_path / "study" / name).is_file(), name
+    assert "16 samples ok, 0 failed" in proc.stdout  # 8 points at 2 speeds
