@@ -244,10 +244,19 @@ def render_html(summary: dict, scenario_yaml: str) -> str:
             figs = summary["files"].get("plots", [])
             if not figs:
                 p.append("<p>No figures (built without plots).</p>")
+            # one collapsible group per index (the first open), so that the page stays short
+            groups: dict[str, list[dict]] = {}
             for fg in figs:
-                data = f', <a href="{e(fg["csv"])}">data (CSV)</a>' if fg.get("csv") else ""
-                p.append(f'<figure><img src="{e(fg["png"])}" alt="{e(fg["caption"])}"><figcaption>{e(fg["caption"])} '
-                         f'(<a href="{e(fg["svg"])}">SVG</a>{data})</figcaption></figure>')  # fmt: skip
+                groups.setdefault(fg["index"], []).append(fg)
+            for g, (index, members) in enumerate(groups.items()):
+                head = "all indices" if index == "all" else index
+                p.append(f'<details{" open" if g == 0 else ""}><summary>{e(head)} ({len(members)} figures)</summary>')
+                for fg in members:
+                    data = f', <a href="{e(fg["csv"])}">data (CSV)</a>' if fg.get("csv") else ""
+                    p.append(f'<figure><img src="{e(fg["png"])}" alt="{e(fg["caption"])}" loading="lazy">'
+                             f'<figcaption>{e(fg["caption"])} (<a href="{e(fg["svg"])}">SVG</a>{data})</figcaption>'
+                             "</figure>")  # fmt: skip
+                p.append("</details>")
         elif sid == "files":
             links = ["summary.json", summary["files"].get("scenario", "scenario.yaml")] + summary["files"].get("tables", [])
             p.append("<ul>" + "".join(f'<li><a href="{e(x)}">{e(x)}</a></li>' for x in links) + "</ul>")
