@@ -133,3 +133,12 @@ def test_the_example_script_runs(tmp_path):
                  "report/index.html"):
         assert (tmp_path / "study" / name).is_file(), name
     assert "16 samples ok, 0 failed" in proc.stdout  # 8 points at 2 speeds
+
+
+def test_steps_stay_callable_after_their_modules_are_imported():
+    import vtsafety.report  # noqa: F401 - binds vtsafety.report to the package
+    import vtsafety.simulate  # noqa: F401
+
+    assert callable(vts.simulate) and callable(vts.report) and callable(vts.sample)
+    with pytest.raises(Exception, match="no such file"):
+        vts.simulate("/nonexistent/samples.h5", "/tmp/never.h5")

@@ -895,3 +895,7 @@ def export_histories_csv(histories_path: str | Path, csv_path: str | Path, *, po
 
 
 __all__ = ["SampleOutcome", "SimulateSummary", "VehicleTrackRunner", "output_positions", "simulate_file"]
+
+from vtsafety._callable import make_callable  # noqa: E402 - after the module's own names
+
+make_callable(__name__, "simulate")  # vts.simulate(...) is the API step even once this module is imported

@@ -30,3 +30,8 @@ def __getattr__(name):
 
         return getattr(importlib.import_module(_WHERE[name]), name)
     raise AttributeError(f"module 'vtsafety.report' has no attribute {name!r}")
+
+
+from vtsafety._callable import make_callable  # noqa: E402
+
+make_callable(__name__, "report")  # vts.report(...) is the API step even once this package is imported
