@@ -135,6 +135,22 @@ def pdf_surface(stem: Path, *, title: str, units: str, positions: np.ndarray, x:
     return _save(fig, stem, header, [[float(x[j])] + [float(p[r, j]) for r in rows] for j in range(x.size)])
 
 
+def _draw_cdfs(a, curves: Sequence[tuple], *, linewidth: float) -> list[list]:
+    """Draw ``(label, x, F[, style])`` curves on axes ``a`` (style: colour, line style and ``band``,
+    the half-width of a band drawn around the curve); return the rows label, x, F, band."""
+    rows = []
+    for curve in curves:
+        label, x, f = curve[:3]
+        style = dict(curve[3]) if len(curve) > 3 else {}
+        band = style.pop("band", None)
+        (line,) = a.plot(x, f, linewidth=linewidth, label=label, **style)
+        if band is not None and math.isfinite(band) and band > 0:
+            a.fill_between(x, np.clip(f - band, 0, 1), np.clip(f + band, 0, 1), color=line.get_color(), alpha=0.15,
+                           linewidth=0, label=f"DKW band ±{band:.3f}")
+        rows += [[label, float(xi), float(fi), float(band) if band is not None else math.nan] for xi, fi in zip(x, f)]
+    return rows
+
+
 def cdf_section(stem: Path, *, title: str, units: str, curves: Sequence[tuple], limit: tuple[str, float, float],
                 name: str = "x") -> list[Path]:  # fmt: skip
     """CDFs F(x) at one section, one curve per ``(label, x, F)`` or ``(label, x, F, style)``.
@@ -145,16 +161,7 @@ def cdf_section(stem: Path, *, title: str, units: str, curves: Sequence[tuple], 
     """
     fig, ax = _figure(size=(8.5, 4.4))
     a = ax[0, 0]
-    rows = []
-    for curve in curves:
-        label, x, f = curve[:3]
-        style = dict(curve[3]) if len(curve) > 3 else {}
-        band = style.pop("band", None)
-        (line,) = a.plot(x, f, linewidth=1.3, label=label, **style)
-        if band is not None and math.isfinite(band) and band > 0:
-            a.fill_between(x, np.clip(f - band, 0, 1), np.clip(f + band, 0, 1), color=line.get_color(), alpha=0.15,
-                           linewidth=0, label=f"DKW band ±{band:.3f}")
-        rows += [[label, float(xi), float(fi), float(band) if band is not None else math.nan] for xi, fi in zip(x, f)]
+    rows = _draw_cdfs(a, curves, linewidth=1.3)
     _limit_lines(a, *limit, vertical=True)
     a.set_ylim(0.0, 1.0)
     a.set_xlabel(quantity(name) + _unit(units))
@@ -175,15 +182,7 @@ def cdf_panels(stem: Path, *, title: str, panels: Sequence[tuple]) -> list[Path]
     rows = []
     for k, (name, units, curves, limit) in enumerate(panels):
         a = ax[k // cols, k % cols]
-        for curve in curves:
-            label, x, f = curve[:3]
-            style = dict(curve[3]) if len(curve) > 3 else {}
-            band = style.pop("band", None)
-            (line,) = a.plot(x, f, linewidth=1.2, label=label, **style)
-            if band is not None and math.isfinite(band) and band > 0:
-                a.fill_between(x, np.clip(f - band, 0, 1), np.clip(f + band, 0, 1), color=line.get_color(),
-                               alpha=0.15, linewidth=0, label=f"DKW band ±{band:.3f}")
-            rows += [[name, label, float(xi), float(fi)] for xi, fi in zip(x, f)]
+        rows += [[name, *row[:3]] for row in _draw_cdfs(a, curves, linewidth=1.2)]
         _limit_lines(a, *limit, vertical=True)
         a.set_ylim(0.0, 1.0)
         a.set_xlabel(quantity(name) + _unit(units))
