@@ -33,13 +33,3 @@ class StoreError(VtsError):
     """
 
     exit_code = 2
-
-
-class SolverError(VtsError):
-    """A numerical computation failed.
-
-    Typical causes: a time step above the stability limit, non-finite state, a wheel off the rail
-    for too long, a GDEE grid that violates the CFL condition.
-    """
-
-    exit_code = 1

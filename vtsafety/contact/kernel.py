@@ -418,26 +418,10 @@ def _table(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
 
 
 @njit(refcount=False)
-def table_wheel(cm, side, y, z, phi, psi, rail_row, res):
-    """Table fast path of :func:`search_wheel` (same arguments and results)."""
-    t = _table(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
-    for k in range(N_SEARCH):
-        res[k] = t[k]
-
-
-@njit(refcount=False)
 def _locate(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     if cm.geometry_mode == 1:
         return _table(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi)
     return _search(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi)
-
-
-@njit(refcount=False)
-def locate_wheel(cm, side, y, z, phi, psi, rail_row, res):
-    """Contact point of one wheel by the model's geometry mode (arguments as search_wheel)."""
-    t = _locate(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
-    for k in range(N_SEARCH):
-        res[k] = t[k]
 
 
 @njit(refcount=False)

@@ -164,15 +164,6 @@ def rigid_rails(veh, kp, irr, s_front, rails, irr_buf):
 
 
 @njit(refcount=False)
-def accelerations(veh, kp, cmc, cmp, irr, X, V, u_yd, s_front, A, udot, F, work, ws, rails,
-                  irr_buf, out_ws, loads, diag):
-    """:func:`forces_with_rails` on rigid track with the irregularity at ``s_front``."""
-    rigid_rails(veh, kp, irr, s_front, rails, irr_buf)
-    return forces_with_rails(veh, kp, cmc, cmp, X, V, u_yd, rails, A, udot, F, work, ws, out_ws,
-                             loads, diag)
-
-
-@njit(refcount=False)
 def track_rails(veh, kp, tm, tst, irr, s_front, shift, rails, irr_buf, el, x_loads):
     """Rail-head inputs = irregularity + elastic rail displacement at each wheelset.
 

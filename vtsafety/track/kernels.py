@@ -566,6 +566,9 @@ def track_update(track, st, x_loads, loads, dt):
         _slab_newmark(track, st, dt)
     _fastener_forces(track, st)
     status = _rail_accelerations(track, st, x_loads, loads)
+    # one finiteness test for all modal accelerations: x * 0.0 is 0.0 for every finite x and NaN
+    # for an infinite or NaN one, so the sum is NaN exactly when some entry is not finite (a
+    # branch-free loop the compiler vectorises; np.isfinite per entry would branch every time)
     total = 0.0
     for f in range(3):
         for s in range(2):
