@@ -308,9 +308,10 @@ def _reason_bytes(reason: str) -> bytes:
 class _HistoriesWriter:
     """Writes outcomes into an open histories file: data rows, flush, then status, flush.
 
-    The dataset handles stay open for the writer's life, so that HDF5 writes their chunks at the
-    flushes, where a failure raises, and not when a temporary handle is garbage-collected, where
-    it would be ignored.  A failed write stops the writer before it vouches for anything: the
+    The dataset handles stay open for the writer's life (a temporary handle's close can fail
+    unseen, at garbage collection), and the file has no chunk cache (:func:`h5io._open`), so every
+    write reaches the disk in the call that makes it, where a failure raises.  A failed write
+    stops the writer before it vouches for anything: the
     status of the samples it was writing stays "not run" (a resume reruns them).  With compressed
     output (whose file space grows as it fills) the free space is checked before each batch.
     """
