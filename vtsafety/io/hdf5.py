@@ -344,8 +344,8 @@ def atomic_output(path: str | os.PathLike, *, force: bool, kind: str | None = No
 def disk_full(exc: BaseException) -> bool:
     """True when ``exc`` says the disk (or the user's quota, or the file size limit) is full.
 
-    h5py reports a failed write as an OSError or RuntimeError whose text carries HDF5's
-    ``errno = 28``.  The chain of exceptions is searched: after a failed write HDF5's next call
+    h5py reports a failed write as an OSError, RuntimeError or ValueError whose text carries
+    HDF5's ``errno = 28``.  The chain of exceptions is searched: after a failed write HDF5's next call
     (closing the file) often fails with an internal message that hides the first."""
     seen = 0
     while exc is not None and seen < 16:
@@ -448,13 +448,18 @@ def verify(f: h5py.File, path: str | os.PathLike, skip: Sequence[str] = ()) -> N
         raise problems[0]
 
 
-def open_checked(path: str | os.PathLike, mode: str = "r", skip: Sequence[str] = ()) -> CheckedFile:
-    """Open a vtsafety file (``r`` or ``r+``) with checked reads and verify it (but ``skip``)."""
+def _open_or_refuse(path: Path, mode: str) -> CheckedFile:
+    """A :class:`CheckedFile`, or the one-line StoreError for a file HDF5 cannot open."""
     try:
-        f = _open(Path(path), mode, CheckedFile)
+        return _open(path, mode, CheckedFile)
     except OSError as exc:
         reason = "not an HDF5 file" if not h5py.is_hdf5(path) else f"unreadable HDF5 file ({_first_line(exc)})"
         raise StoreError(f"{path}: {reason}") from None
+
+
+def open_checked(path: str | os.PathLike, mode: str = "r", skip: Sequence[str] = ()) -> CheckedFile:
+    """Open a vtsafety file (``r`` or ``r+``) with checked reads and verify it (but ``skip``)."""
+    f = _open_or_refuse(Path(path), mode)
     try:
         verify(f, path, skip)
     except BaseException:
@@ -479,11 +484,7 @@ def open_input(path: str | os.PathLike, *, kind: str, require_complete: bool = T
         raise StoreError(f"{path}: no such file")
     if path.is_dir():
         raise StoreError(f"{path}: is a directory, expected a {kind} file")
-    try:
-        f = _open(path, "r", CheckedFile)
-    except OSError as exc:
-        reason = "not an HDF5 file" if not h5py.is_hdf5(path) else f"unreadable HDF5 file ({_first_line(exc)})"
-        raise StoreError(f"{path}: {reason}") from None
+    f = _open_or_refuse(path, "r")
     try:
         try:
             found = f.attrs.get("vts_kind")

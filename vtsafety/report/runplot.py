@@ -9,14 +9,11 @@ from typing import Sequence
 import numpy as np
 
 from vtsafety.errors import ConfigError, StoreError
+from vtsafety.report.data import _strings
 
 #: Channels drawn when none are named: the safety indices the file holds.
 DEFAULT_CHANNELS = ("load_reduction_left", "load_reduction_right", "derailment_left", "derailment_right",
                     "wheelset_lateral_force", "carbody_acc_vertical", "carbody_acc_lateral")
-
-
-def _strings(ds) -> list[str]:
-    return [str(v) for v in ds.asstr()[()]]
 
 
 def plot_run(histories_path, output, *, point: int = 0, speed_kmh: float | None = None,
