@@ -35,15 +35,17 @@ import numpy as np
 
 from vtsafety._jit import njit
 from vtsafety.contact.kernel import wheelset_contact
+from vtsafety.line.kernels import N_FRAME
 from vtsafety.track.kernels import rails_at, track_predict, track_update
 from vtsafety.vehicle.forces import vehicle_forces
 
 
 @njit
 def _loop_vehicle(veh, X, V, u, speed, F, udot, work, n):
+    fr = np.zeros((7, N_FRAME))
     for i in range(n):
         X[1] = 1e-9 * (i % 7)
-        vehicle_forces(veh, X, V, u, speed, F, udot, work)
+        vehicle_forces(veh, X, V, u, speed, F, udot, work, fr, False)
     return F[1]
 
 

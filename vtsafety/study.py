@@ -133,15 +133,22 @@ def evaluation_params(scenario: Scenario):
     )
 
 
+def line_model(scenario: Scenario):
+    """The line's design geometry (vtsafety.line.LineModel)."""
+    from vtsafety.line import build_line
+
+    return build_line(scenario.line_knots(), rail_spacing=scenario.line.rail_spacing, rounding=scenario.line.rounding)
+
+
 def build_model(scenario: Scenario):
     """The coupled vehicle-track model of a scenario (built once per process, then reused)."""
     from vtsafety import dynamics
 
     return dynamics.build_model(
         vehicle_params(scenario), track=track_params(scenario), contact=contact_model(scenario),
-        solver=solver_params(scenario), evaluation=evaluation_params(scenario),
+        solver=solver_params(scenario), evaluation=evaluation_params(scenario), line=line_model(scenario),
     )
 
 
-__all__ = ["build_model", "contact_model", "irregularity_grid", "solver_params", "track_params",
+__all__ = ["build_model", "contact_model", "irregularity_grid", "line_model", "solver_params", "track_params",
            "vehicle_length", "vehicle_params"]

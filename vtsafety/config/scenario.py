@@ -468,6 +468,80 @@ class Operation(Section):
         return tuple(speeds)
 
 
+# ------------------------------------------------------------------------------------------ line
+
+#: Largest cant accepted [m]; design limits are lower (TB 10621-2014: 175 mm on 350 km/h lines),
+#: above LINE_CANT_WARN a warning says so.
+LINE_MAX_CANT = 0.200
+LINE_CANT_WARN = 0.180
+#: Below this radius a warning says the contact table and the wheelset's lateral range may not
+#: cover the curving offset [m].
+LINE_RADIUS_WARN = 250.0
+
+
+class LineSegment(Section):
+    """One alignment element: a tangent, a transition (clothoid with a linear cant ramp, from the
+    element before it to the one after it) or a circular curve."""
+
+    type: Literal["tangent", "transition", "curve"] = Field(..., description="Element kind [-]")
+    length: Length = Field(..., description="Length along the line [m]", ge=0, le=1e5)
+    radius: Optional[Length] = Field(None, description="Radius of a curve [m]", gt=50, le=1e6)
+    direction: Literal["left", "right"] = Field("left", description="Direction of a curve, seen in the running direction [-]")
+    cant: Length = Field(0.0, description="Cant of a curve (height of the outer rail over the inner) [m]", ge=0, le=LINE_MAX_CANT)
+
+    @model_validator(mode="after")
+    def _kind_fields(self):
+        if self.type == "curve" and self.radius is None:
+            raise ValueError("a curve needs a radius")
+        if self.type != "curve" and (self.radius is not None or self.cant != 0.0):
+            raise ValueError(f"a {self.type} takes no radius or cant (a transition ramps between its neighbours)")
+        return self
+
+
+class CurveShorthand(Section):
+    """One curve with equal transitions: tangent up to ``start``, transition, circular curve,
+    transition, tangent."""
+
+    radius: Length = Field(..., description="Radius of the circular curve [m]", gt=50, le=1e6)
+    cant: Length = Field(0.0, description="Cant of the circular curve [m]", ge=0, le=LINE_MAX_CANT)
+    transition: Length = Field(0.0, description="Length of each transition [m]", ge=0, le=1e4)
+    length: Length = Field(..., description="Length of the circular part [m]", gt=0, le=1e5)
+    start: Length = Field(0.0, description="Distance of the first transition's start from the run's start [m]", ge=0)
+    direction: Literal["left", "right"] = Field("left", description="Direction of the curve [-]")
+
+
+class Line(Section):
+    """Design geometry of the line (DESIGN 2.4; docs/curved-track.md).  Distances are measured
+    from the leading wheelset's start position; the evaluation window starts at
+    ``solver.lead_in``.  Without segments the line is tangent.  The irregularity is superposed
+    on this geometry."""
+
+    start: Length = Field(0.0, description="Distance of the first segment's start (tangent before it) [m]", ge=0)
+    segments: tuple[LineSegment, ...] = Field((), description="Alignment elements in running order [-]", max_length=200)
+    curve: Optional[CurveShorthand] = Field(None, description="Shorthand for one curve with transitions (instead of segments) [-]")
+    rail_spacing: Length = Field(1.5, description="Distance of the rails' contact points the cant refers to (sin(roll) = cant / rail_spacing) [m]", gt=1.0, lt=2.0)
+    rounding: Length = Field(
+        5.0, gt=0.1, le=100.0,
+        description=("Length over which the jumps of the cant and curvature rates at the transitions' ends are spread "
+                     "(rounded ramp ends); an ideal kink would roll and yaw every body impulsively [m]"))
+
+    @model_validator(mode="after")
+    def _one_form(self):
+        if self.curve is not None and self.segments:
+            raise ValueError("give either segments or the curve shorthand, not both")
+        return self
+
+    def elements(self) -> tuple[float, tuple[LineSegment, ...]]:
+        """``(start, segments)`` with the shorthand expanded."""
+        c = self.curve
+        if c is None:
+            return self.start, self.segments
+        segs = (LineSegment(type="transition", length=c.transition),
+                LineSegment(type="curve", length=c.length, radius=c.radius, cant=c.cant, direction=c.direction),
+                LineSegment(type="transition", length=c.transition))
+        return c.start, tuple(s for s in segs if s.length > 0 or s.type == "curve")
+
+
 # ---------------------------------------------------------------------------------------- solver
 
 
@@ -699,6 +773,7 @@ class Scenario(Section):
     solver: Solver = Field(default_factory=Solver, description="Time integration [-]")
     evaluation: Evaluation = Field(default_factory=Evaluation, description="Safety evaluation [-]")
     output: Output = Field(default_factory=Output, description="Stored output [-]")
+    line: Line = Field(default_factory=Line, description="Design geometry of the line: tangent, or curves with cant and transitions [-]")
 
     @model_validator(mode="after")
     def _consistency(self):
@@ -718,6 +793,35 @@ class Scenario(Section):
                 f"{MAX_STEPS_PER_SAMPLE:.0e} are accepted: shorten the run or enlarge the time step"
             )
         return self
+
+    def _line_warnings(self) -> list[str]:
+        from vtsafety.line import alignment_warnings
+
+        _, segs = self.line.elements()
+        out = []
+        for i, s in enumerate(segs):
+            if s.type == "curve" and s.cant > LINE_CANT_WARN:
+                out.append(f"[line -> segment {i + 1}] cant {s.cant * 1e3:.0f} mm is above {LINE_CANT_WARN * 1e3:.0f} mm, "
+                           "beyond the design limits of the standards (TB 10621-2014: 175 mm)")
+            if s.type == "curve" and s.radius < LINE_RADIUS_WARN:
+                out.append(f"[line -> segment {i + 1}] radius {s.radius:g} m: below {LINE_RADIUS_WARN:g} m the "
+                           "curving offset may leave the contact table's lateral range")
+        for w in alignment_warnings([self._segment(s) for s in segs]):
+            out.append(f"[line] {w}")
+        return out
+
+    @staticmethod
+    def _segment(s: "LineSegment"):
+        from vtsafety.line import Segment
+
+        return Segment(s.type, s.length, s.radius or 0.0, 1 if s.direction == "left" else -1, s.cant)
+
+    def line_knots(self) -> list[tuple[float, float, float]]:
+        """Knots ``(s [m], curvature [1/m], roll angle [rad])`` of the line (vtsafety.line)."""
+        from vtsafety.line import alignment_knots
+
+        start, segs = self.line.elements()
+        return alignment_knots([self._segment(s) for s in segs], start=start, rail_spacing=self.line.rail_spacing)
 
     def steps_per_sample(self) -> float:
         """Time steps of the slowest sample (lowest speed), with the step's upper bound for 'auto'."""
@@ -751,6 +855,7 @@ class Scenario(Section):
                 f"smoother than the evaluated signals (extremes and first-passage reliability are not affected); "
                 f"output_spacing <= {0.4 * v_min / need:.3g} m would represent it"
             )
+        out += self._line_warnings()
         hours = self.steps_per_sample() * STEP_COST_S * self.sampling.points * len(self.operation.speeds) / 3600
         if hours > 200.0:
             out.append(f"[sampling] {self.sampling.points} points x {len(self.operation.speeds)} speed(s) need about "

@@ -14,6 +14,14 @@ Channel layout (``n_floor`` car-body floor points)::
     wheelset_lateral_force                        max |H| over the wheelsets            [N]
     carbody_acc_vertical, carbody_acc_lateral     signed, largest |a| over the evaluated
                                                   floor points (default: point 0)       [m/s^2]
+
+On a curved line (``curved=True``) eight channels follow::
+
+    curvature                 design curvature at the car-body centre (+ left)          [1/m]
+    cant                      design cant at the car-body centre (+ outer rail high)    [m]
+    unbalanced_acceleration   V^2/R cos(phi) - g sin(phi) at the car body (+ outwards)  [m/s^2]
+    SY_ws{j}              4   track shift force: H of wheelset j, 2 m sliding mean      [N]
+    track_shift_force         max |SY| over the wheelsets                               [N]
 """
 
 from __future__ import annotations
@@ -27,8 +35,9 @@ AGGREGATES = PAPER_INDICES
 _WHEELS = [f"w{j}{side}" for j in range(1, 5) for side in ("L", "R")]
 
 
-def channel_table(n_floor: int) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
-    """Names, units and descriptions of the channels for ``n_floor`` floor points."""
+def channel_table(n_floor: int, curved: bool = False) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
+    """Names, units and descriptions of the channels for ``n_floor`` floor points (and the
+    curve channels on a ``curved`` line)."""
     names, units, desc = [], [], []
 
     def add(n, u, d):
@@ -60,6 +69,14 @@ def channel_table(n_floor: int) -> tuple[tuple[str, ...], tuple[str, ...], tuple
         "value of largest magnitude (evaluation.carbody_points; paper: the reference point 0)")
     add("carbody_acc_lateral", "m/s^2", "Car-body lateral acceleration at the evaluated floor point(s): the signed "
         "value of largest magnitude (evaluation.carbody_points; paper: the reference point 0)")
+    if curved:
+        add("curvature", "1/m", "Design curvature of the line at the car-body centre (positive: curve to the left)")
+        add("cant", "m", "Design cant at the car-body centre (positive: the outer rail of the curve high)")
+        add("unbalanced_acceleration", "m/s^2", "Unbalanced lateral acceleration in the track plane at the car-body "
+            "centre, V^2/R cos(phi) - g sin(phi) (positive outwards: cant deficiency)")
+        for j in range(1, 5):
+            add(f"SY_ws{j}", "N", f"Track shift force of wheelset {j}: its lateral force H, trailing 2 m sliding mean")
+        add("track_shift_force", "N", "Largest track shift force |SY| (2 m sliding mean) of the four wheelsets")
     return tuple(names), tuple(units), tuple(desc)
 
 

@@ -31,7 +31,9 @@ from vtsafety.contact.kernel import N_DIAG as N_DIAG_PROFILE
 from vtsafety.contact.kernel import wheelset_contact
 from vtsafety.dynamics.conical import N_DIAG as N_DIAG_CONICAL
 from vtsafety.dynamics.conical import conical_contact
+from vtsafety.dynamics.curve import vehicle_frames
 from vtsafety.dynamics.irregularity import irregularity_at
+from vtsafety.line.kernels import FR_ALX, FR_ALZ, FR_AZ, FR_KAPPA, FR_PHI, FR_QY, FR_WZ, N_FRAME
 from vtsafety.track.kernels import (
     TRACK_NONFINITE,
     TRACK_OK,
@@ -70,6 +72,15 @@ CH_QP = 24
 CH_H = 32
 CH_YW = 36
 CH_ACC = 40  # then 2 per floor point (vertical, lateral), then the 7 aggregates
+N_AGG = 7
+# on a curved line, after the aggregates: curvature, cant, unbalanced lateral acceleration (car
+# body), the track shift force of each wheelset and its largest magnitude
+CC_KAPPA = 0
+CC_CANT = 1
+CC_AQ = 2
+CC_SY = 3
+CC_SYMAX = 7
+N_CURVE_CH = 8
 
 
 class KernelParams(NamedTuple):
@@ -99,6 +110,10 @@ class KernelParams(NamedTuple):
     track_shift: float  # track position minus running distance of the leading wheelset [m]
     n_window: int  # steps of the trailing sliding mean of Q/P and H (1 = none)
     acc_mask: int  # bit p set: floor point p is evaluated for the car-body acceleration indices
+    curved: bool = False  # the line has curvature or cant somewhere (else every curve term is skipped)
+    rail_spacing: float = 1.5  # distance the cant refers to [m]
+    rounding: float = 5.0  # length over which the line's rate changes are spread [m]
+    n_shift: int = 1  # steps of the 2 m sliding mean of the track shift force (curved lines)
 
 
 N_DIAG = max(N_DIAG_PROFILE, N_DIAG_CONICAL)
@@ -113,14 +128,17 @@ def _contact(kind, cmc, cmp, ws, rail, speed, out_ws, out_rail, out_diag):
 
 
 @njit(refcount=False)
-def forces_with_rails(veh, kp, cmc, cmp, X, V, u_yd, rails, A, udot, F, work, ws, out_ws, loads, diag):
+def forces_with_rails(veh, kp, cmc, cmp, X, V, u_yd, rails, A, udot, F, work, ws, out_ws, loads, diag, fr):
     """Vehicle accelerations A = M^-1 F(X, V) for given rail-head inputs; returns the worst contact status.
 
     ``rails`` float64[4, 2, 6] holds the rail-head inputs of each wheelset (rows left/right:
     y, z, phi, y_dot, z_dot, phi_dot); ``loads`` float64[4, 2, 4] and ``diag``
-    float64[4, 2, n_diag] receive the contact model's rail loads and diagnostics.
+    float64[4, 2, n_diag] receive the contact model's rail loads and diagnostics; ``fr``
+    float64[7, N_FRAME] holds the bodies' track frames (read only when ``kp.curved``).  On a
+    curve the wheelset's yaw rate seen by the contact is the absolute one, ``psi_dot + V kappa``:
+    this puts the curvature into the longitudinal creepage (``-/+ kappa b``) and the spin.
     """
-    vehicle_forces(veh, X, V, u_yd, kp.speed, F, udot, work)
+    vehicle_forces(veh, X, V, u_yd, kp.speed, F, udot, work, fr, kp.curved)
     worst = 0
     for j in range(4):
         b = 5 * (3 + j)
@@ -131,7 +149,7 @@ def forces_with_rails(veh, kp, cmc, cmp, X, V, u_yd, rails, A, udot, F, work, ws
         ws[4] = V[b]
         ws[5] = V[b + 1]
         ws[6] = V[b + 2]
-        ws[7] = V[b + 4]
+        ws[7] = V[b + 4] + fr[3 + j, FR_WZ] if kp.curved else V[b + 4]
         ws[8] = V[b + 3]
         st = _contact(kp.contact_kind, cmc, cmp, ws, rails[j], kp.speed, out_ws, loads[j], diag[j])
         if st > worst:
@@ -196,7 +214,7 @@ def state_derivative(veh, kp, cmc, cmp, X, V, u_yd, rails, zdot, p_out):
     loads = np.zeros((4, 2, 4))
     diag = np.zeros((4, 2, N_DIAG))
     forces_with_rails(veh, kp, cmc, cmp, X, V, u_yd, rails, A, udot, F, np.zeros(16), np.zeros(9),
-                      np.zeros(6), loads, diag)
+                      np.zeros(6), loads, diag, np.zeros((7, N_FRAME)))
     for i in range(35):
         zdot[i] = V[i]
         zdot[35 + i] = A[i]
@@ -290,6 +308,61 @@ def _aggregates(kp, ch):
                 ch[g + 6] = vy
 
 
+@njit(refcount=False)
+def _acc_signal(kp, A, fr, c):
+    """Car-body acceleration signal ``c`` (lateral, vertical, roll, pitch, yaw) as an accelerometer
+    on the body sees it: relative to the track frame, plus on a curve the frame's own part --
+    the unbalanced lateral acceleration ``-FR_QY``, the vertical ``-FR_AZ`` and the frame's roll
+    and yaw accelerations."""
+    a = A[c]
+    if kp.curved:
+        if c == 0:
+            a -= fr[0, FR_QY]
+        elif c == 1:
+            a -= fr[0, FR_AZ]
+        elif c == 2:
+            a += fr[0, FR_ALX]
+        elif c == 4:
+            a += fr[0, FR_ALZ]
+    return a
+
+
+@njit(refcount=False)
+def _curve_channels(kp, fr, ring, sums, at, first, ch):
+    """Curve channels of ``ch`` (after the aggregates): design curvature, cant and unbalanced
+    lateral acceleration at the car body, and the track shift force of each wheelset -- the
+    trailing 2 m sliding mean (``kp.n_shift`` steps, ``ring``/``sums``) of its H channel."""
+    g = CH_ACC + 2 * kp.n_floor + N_AGG
+    kappa = fr[0, FR_KAPPA]
+    sgn = -1.0 if kappa < 0.0 else 1.0
+    ch[g + CC_KAPPA] = kappa
+    ch[g + CC_CANT] = -sgn * kp.rail_spacing * np.sin(fr[0, FR_PHI])
+    ch[g + CC_AQ] = -sgn * fr[0, FR_QY]
+    n = ring.shape[1]
+    for j in range(4):
+        x = ch[CH_H + j]
+        if first:
+            for i in range(n):
+                ring[j, i] = x
+            sums[j] = x * n
+        else:
+            sums[j] += x - ring[j, at]
+            ring[j, at] = x
+        ch[g + CC_SY + j] = sums[j] / n
+    _curve_aggregate(kp, ch)
+
+
+@njit(refcount=False)
+def _curve_aggregate(kp, ch):
+    """Largest track shift force magnitude over the wheelsets."""
+    g = CH_ACC + 2 * kp.n_floor + N_AGG
+    m = 0.0
+    for j in range(4):
+        if abs(ch[g + CC_SY + j]) > m:
+            m = abs(ch[g + CC_SY + j])
+    ch[g + CC_SYMAX] = m
+
+
 N_SLIDE = 12  # channels with a sliding mean: the 8 Q/P, then the 4 H
 
 
@@ -320,7 +393,7 @@ def _filter_start(sos, zi_unit, zf, sig, x0):
 
 
 @njit
-def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, sos, zi_unit, sos_acc, zi_acc, sos_store, zi_store, floor,
+def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_acc, sos_store, zi_store, floor,
                p_static, X, V, A, A_prev, u_yd, udot, udot_prev, hist, ext_max, ext_min, states, info):
     """Integrate one sample from the state (X, V) (and track state ``tst``) and fill the histories.
 
@@ -345,6 +418,9 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, sos, zi_unit, sos_acc, zi_acc, s
         TRACK_KIND_FLEXIBLE), or placeholders for rigid track.
     irr : float64[4, n_x]
         Rail irregularity inputs [m] (left vert, right vert, left lat, right lat).
+    line : float64[n_seg, 7]
+        The line's design geometry (``vtsafety.line.LineModel.table``); read only when
+        ``kp.curved``.
     sos, sos_acc, sos_store : float64[n_sec, 6]
         Evaluation filters (forces, accelerations) and storage low-pass, second-order sections
         (scipy layout) at the step rate; ``n_sec`` may be 0 (no filter).
@@ -400,6 +476,16 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, sos, zi_unit, sos_acc, zi_acc, s
     row = np.zeros(n_ch)
     irr_lat = np.zeros(4)
     X_prev = np.zeros(35)
+    fr = np.zeros((7, N_FRAME))
+    lbuf = np.zeros((3, 6))
+    n_sy = kp.n_shift if kp.n_shift > 1 else 1
+    ring_ye = np.zeros((4, n_sy))
+    ring_ys = np.zeros((4, n_sy))
+    sum_ye = np.zeros(4)
+    sum_ys = np.zeros(4)
+    at_y = 0
+    first_y = True
+    n_ext0 = n_base + N_AGG  # curve channels (interpolated like the per-wheel ones) from here
     dt = kp.dt
     v = kp.speed
     info[0] = RUN_OK
@@ -422,9 +508,11 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, sos, zi_unit, sos_acc, zi_acc, s
     moving = flexible and tm.window_bays > 0
     window_d = tm.window_bays * tm.spacing
     s = kp.s_start
+    if kp.curved:
+        vehicle_frames(veh, line, s, v, kp.rounding, lbuf, fr)
     track_rails(veh, kp, tm, tst, irr, s, shift, rails, irr_buf, el, x_loads)
     st = forces_with_rails(veh, kp, cmc, cmp, X, V, u_yd, rails, A, udot, F, work, ws, out_ws,
-                           loads, diag)
+                           loads, diag, fr)
     if flexible:
         track_start(tm, tst, x_loads, loads)
     for i in range(35):
@@ -448,8 +536,9 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, sos, zi_unit, sos_acc, zi_acc, s
     for sec in range(sos_acc.shape[0]):
         dc_acc *= (sos_acc[sec, 0] + sos_acc[sec, 1] + sos_acc[sec, 2]) / (sos_acc[sec, 3] + sos_acc[sec, 4] + sos_acc[sec, 5])
     for c in range(5):
-        _filter_start(sos_acc, zi_acc, za, SIG_ACC + c, A[c])
-        _filter_start(sos_store, zi_store, zs, SIG_ACC + c, dc_acc * A[c])
+        a0 = _acc_signal(kp, A, fr, c)
+        _filter_start(sos_acc, zi_acc, za, SIG_ACC + c, a0)
+        _filter_start(sos_store, zi_store, zs, SIG_ACC + c, dc_acc * a0)
     lift = np.zeros(8)
     k_out = 0
     s_prev = s
@@ -473,9 +562,11 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, sos, zi_unit, sos_acc, zi_acc, s
         if flexible:
             track_predict(tm, tst, dt, ps, ph)
         s = kp.s_start + v * (n + 1) * dt
+        if kp.curved:
+            vehicle_frames(veh, line, s, v, kp.rounding, lbuf, fr)
         tstat = track_rails(veh, kp, tm, tst, irr, s, shift, rails, irr_buf, el, x_loads)
         st = forces_with_rails(veh, kp, cmc, cmp, X, V, u_yd, rails, A, udot, F, work, ws, out_ws,
-                               loads, diag)
+                               loads, diag, fr)
         if flexible:
             t2 = track_update(tm, tst, x_loads, loads, dt)
             if t2 > tstat:
@@ -524,21 +615,28 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, sos, zi_unit, sos_acc, zi_acc, s
                 sige[SIG_P + k] = _filter_step(sos, zf, SIG_P + k, diag[j, w, kp.diag_p])
                 sige[SIG_Q + k] = _filter_step(sos, zf, SIG_Q + k, diag[j, w, kp.diag_q])
         for c in range(5):
-            sige[SIG_ACC + c] = _filter_step(sos_acc, za, SIG_ACC + c, A[c])
+            sige[SIG_ACC + c] = _filter_step(sos_acc, za, SIG_ACC + c, _acc_signal(kp, A, fr, c))
         for c in range(N_SIG):
             sigf[c] = _filter_step(sos_store, zs, c, sige[c])
         for c in range(n_ch):
             ch_prev[c] = ch_cur[c]
         _channels(veh, kp, X, sigf, p_static, floor, irr_lat, ch_cur)
-        if n_w > 1:  # the sliding mean runs from the start, so its window is full at s_out0
+        if kp.curved:  # the track shift force's window is full at s_out0 as well
             _channels(veh, kp, X, sige, p_static, floor, irr_lat, ch_eval)
+            _curve_channels(kp, fr, ring_ye, sum_ye, at_y, first_y, ch_eval)
+            _curve_channels(kp, fr, ring_ys, sum_ys, at_y, first_y, ch_cur)
+            at_y = at_y + 1 if at_y + 1 < n_sy else 0
+            first_y = False
+        if n_w > 1:  # the sliding mean runs from the start, so its window is full at s_out0
+            if not kp.curved:
+                _channels(veh, kp, X, sige, p_static, floor, irr_lat, ch_eval)
             _slide(ring_e, sum_e, at, ch_eval, first)
             _slide(ring_s, sum_s, at, ch_cur, first)
             at = at + 1 if at + 1 < n_w else 0
             first = False
         # evaluation: every channel and aggregate at the step rate, extremes over the window
         if s > s_eval0:
-            if n_w == 1:
+            if n_w == 1 and not kp.curved:
                 _channels(veh, kp, X, sige, p_static, floor, irr_lat, ch_eval)
             _aggregates(kp, ch_eval)
             for c in range(n_ch):
@@ -558,6 +656,10 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, sos, zi_unit, sos_acc, zi_acc, s
             for c in range(n_base):
                 row[c] = (1.0 - t) * ch_prev[c] + t * ch_cur[c]
             _aggregates(kp, row)
+            if kp.curved:
+                for c in range(n_ext0, n_ch):
+                    row[c] = (1.0 - t) * ch_prev[c] + t * ch_cur[c]
+                _curve_aggregate(kp, row)
             for c in range(n_ch):
                 hist[c, k_out] = row[c]
             if states.shape[1] > 0:

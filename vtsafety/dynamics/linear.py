@@ -73,6 +73,7 @@ def suspension_stiffness(model, *, h: float = 1e-6) -> np.ndarray:
 
     Contact forces excluded (wheelsets free of the rails), velocities and damper states zero.
     """
+    from vtsafety.line.kernels import N_FRAME
     from vtsafety.vehicle.forces import vehicle_forces
 
     veh = model.vehicle
@@ -84,7 +85,8 @@ def suspension_stiffness(model, *, h: float = 1e-6) -> np.ndarray:
             X = np.zeros(35)
             X[i] = sgn * h
             F = np.zeros(35)
-            vehicle_forces(veh, X, np.zeros(35), np.zeros(n_yd), 0.0, F, np.zeros(n_yd), np.zeros(16))
+            vehicle_forces(veh, X, np.zeros(35), np.zeros(n_yd), 0.0, F, np.zeros(n_yd), np.zeros(16),
+                           np.zeros((7, N_FRAME)), False)
             cols.append(F)
         Kmat[:, i] = -(cols[0] - cols[1]) / (2 * h)
     return Kmat

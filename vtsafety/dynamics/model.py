@@ -10,6 +10,9 @@ import numpy as np
 from vtsafety.dynamics import kernel as K
 from vtsafety.dynamics.conical import ConicalContact
 from vtsafety.dynamics.indices import channel_table, sperling_index
+from vtsafety.line import LineModel, tangent_line
+from vtsafety.line import evaluate as evaluate_line
+from vtsafety.line.kernels import N_FRAME
 from vtsafety.vehicle.params import N_DOF, VehicleModel, VehicleParams, build_vehicle
 
 RUN_OK = K.RUN_OK
@@ -117,6 +120,7 @@ class CoupledModel(NamedTuple):
     channel_descriptions: tuple
     floor: np.ndarray
     diag_cols: tuple
+    line: LineModel
 
 
 class RunResult(NamedTuple):
@@ -138,7 +142,7 @@ class RunResult(NamedTuple):
 
 def build_model(vehicle: VehicleParams | None = None, track=None, contact=None,
                 solver: SolverParams | None = None,
-                evaluation: EvaluationParams | None = None) -> CoupledModel:
+                evaluation: EvaluationParams | None = None, line: LineModel | None = None) -> CoupledModel:
     """Compile the coupled model.
 
     Parameters
@@ -150,6 +154,9 @@ def build_model(vehicle: VehicleParams | None = None, track=None, contact=None,
         :class:`~vtsafety.dynamics.conical.ConicalContact` (closed-form verification contact),
         or ``None`` for the conical contact with the vehicle's r0 and b0.
     solver, evaluation : SolverParams, EvaluationParams
+    line : LineModel or None
+        The line's design geometry (``vtsafety.line.build_line``); ``None``: tangent track.
+        A run must start on tangent, level track (the static equilibrium is solved there).
     """
     vehicle = VehicleParams() if vehicle is None else vehicle
     solver = SolverParams() if solver is None else solver
@@ -202,9 +209,10 @@ def build_model(vehicle: VehicleParams | None = None, track=None, contact=None,
     if fp.shape[0] < 1:
         raise ValueError("at least one floor point is needed")
     floor = np.column_stack([fp, np.full(fp.shape[0], evaluation.floor_height - veh.z_cg[0])])
-    names, units, desc = channel_table(fp.shape[0])
+    line = tangent_line() if line is None else line
+    names, units, desc = channel_table(fp.shape[0], curved=line.curved)
     return CoupledModel(veh, vehicle, contact, kind, cmc, cmp, track, tkind, track_model, solver, evaluation, names, units, desc,
-                        floor, diag_cols)
+                        floor, diag_cols, line)
 
 
 _PLACEHOLDER = []
@@ -251,7 +259,14 @@ def _kernel_params(model: CoupledModel, x: np.ndarray, speed: float) -> K.Kernel
         track_kind=int(model.track_kind), track_shift=float(model.track_model.x_start - s_start),
         n_window=_window_steps(model.evaluation.sliding_window, speed, float(sp.dt)),
         acc_mask=_point_mask(model.evaluation.carbody_points, int(model.floor.shape[0])),
+        curved=bool(model.line.curved), rail_spacing=float(model.line.rail_spacing),
+        rounding=float(model.line.rounding),
+        n_shift=_window_steps(TRACK_SHIFT_WINDOW, speed, float(sp.dt)) if model.line.curved else 1,
     )
+
+
+#: sliding-mean length of the track shift force SY [m] (EN 14363 5.5.2: 2 m)
+TRACK_SHIFT_WINDOW = 2.0
 
 
 def _window_steps(window: float, speed: float, dt: float) -> int:
@@ -283,7 +298,7 @@ def _residual(model, kp, rails, X, out, loads):
     diag = np.zeros((4, 2, K.N_DIAG))
     K.forces_with_rails(model.vehicle, kp, model.contact_conical, model.contact_profile, X, V, u,
                         rails, A, np.zeros(n_yd), F, np.zeros(16), np.zeros(9), np.zeros(6),
-                        loads, diag)
+                        loads, diag, np.zeros((7, N_FRAME)))
     out[:] = F
     return diag
 
@@ -491,6 +506,13 @@ def run_sample(model: CoupledModel, *, x: np.ndarray, rail_irregularity: np.ndar
     if position[-1] + 2 * kp.irr_dx > x[-1] or not np.all(np.isfinite(irr)):
         return fail(RUN_INPUT, f"irregularity covers up to {x[-1]:.1f} m, the run needs "
                     f"{position[-1] + 2 * kp.irr_dx:.1f} m (or holds non-finite values)")
+    if model.line.curved:
+        veh_ = model.vehicle
+        behind = np.linspace(kp.s_start - float(veh_.x_wheelset[0] - veh_.x_wheelset[-1]) - 1.0, kp.s_start, 64)
+        at = evaluate_line(model.line, behind)
+        if np.any(at["kappa"] != 0.0) or np.any(at["phi"] != 0.0):
+            raise ValueError(f"the line must be tangent and level where the vehicle starts "
+                             f"({behind[0]:.1f} to {kp.s_start:.1f} m): start the alignment at 0 m or later")
     tst = _new_track_state(model)
     X, diag, ok = static_equilibrium(model, kp, irr, tst)
     if not ok:
@@ -507,7 +529,7 @@ def run_sample(model: CoupledModel, *, x: np.ndarray, rail_irregularity: np.ndar
     ext_max = np.full(n_ch, np.nan)
     ext_min = np.full(n_ch, np.nan)
     K.run_kernel(veh, kp, model.contact_conical, model.contact_profile, model.track_model, tst, irr,
-                 sos, zi, sos_acc, zi_acc, sos_store, zi_store, model.floor, p_static, X, V,
+                 model.line.table, sos, zi, sos_acc, zi_acc, sos_store, zi_store, model.floor, p_static, X, V,
                  np.zeros(N_DOF), np.zeros(N_DOF), np.zeros(n_yd), np.zeros(n_yd), np.zeros(n_yd),
                  hist, ext_max, ext_min, states, info)
     status = int(info[0])

@@ -9,6 +9,20 @@ from __future__ import annotations
 
 
 from vtsafety._jit import njit
+from vtsafety.line.kernels import (
+    FR_ALX,
+    FR_ALZ,
+    FR_AZ,
+    FR_DPHI,
+    FR_DPSI,
+    FR_DY,
+    FR_QY,
+    FR_VPHI,
+    FR_VPSI,
+    FR_VY,
+    FR_WX,
+    FR_WZ,
+)
 
 
 @njit(refcount=False)
@@ -24,6 +38,38 @@ def _point_motion(X, V, body, ax, ay, az, out, off):
     out[off + 3] = vbe * az - vps * ay
     out[off + 4] = vy + vps * ax - vph * az
     out[off + 5] = vz + vph * ay - vbe * ax
+
+
+@njit(refcount=False)
+def _point_motion_line(X, V, body, ax, ay, az, fr, out, off):
+    """:func:`_point_motion` of a body seen from its parent's track frame on a curved line:
+    the body's displacements plus its frame's offsets ``fr[body]`` (vtsafety.line.kernels)."""
+    k = 5 * body
+    f = fr[body]
+    y = X[k] + f[FR_DY]
+    z = X[k + 1]
+    ph = X[k + 2] + f[FR_DPHI]
+    be = X[k + 3]
+    ps = X[k + 4] + f[FR_DPSI]
+    vy = V[k] + f[FR_VY]
+    vz = V[k + 1]
+    vph = V[k + 2] + f[FR_VPHI]
+    vbe = V[k + 3]
+    vps = V[k + 4] + f[FR_VPSI]
+    out[off + 0] = be * az - ps * ay
+    out[off + 1] = y + ps * ax - ph * az
+    out[off + 2] = z + ph * ay - be * ax
+    out[off + 3] = vbe * az - vps * ay
+    out[off + 4] = vy + vps * ax - vph * az
+    out[off + 5] = vz + vph * ay - vbe * ax
+
+
+@njit(refcount=False)
+def _child_motion(X, V, body, ax, ay, az, fr, curved, out, off):
+    if curved:
+        _point_motion_line(X, V, body, ax, ay, az, fr, out, off)
+    else:
+        _point_motion(X, V, body, ax, ay, az, out, off)
 
 
 @njit(refcount=False)
@@ -68,7 +114,7 @@ def yaw_damper_velocity(f, c1, v0, c2):
 
 
 @njit(refcount=False)
-def vehicle_forces(veh, X, V, u_yd, speed, F, udot_yd, work):
+def vehicle_forces(veh, X, V, u_yd, speed, F, udot_yd, work, fr, curved):
     """Generalised forces of gravity and all vehicle-internal elements.
 
     Parameters
@@ -86,6 +132,13 @@ def vehicle_forces(veh, X, V, u_yd, speed, F, udot_yd, work):
         Output: rate of ``u_yd`` [m/s].
     work : float64[>= 12]
         Scratch.
+    fr : float64[7, N_FRAME]
+        Track frame of each body on the line (``vtsafety.line.kernels.body_frame``; the car
+        body's row relative to itself, each bogie's to the car body, each wheelset's to its
+        bogie).
+    curved : bool
+        False: tangent track, ``fr`` is not read (and the arithmetic is that of a model
+        without a line).
 
     Notes
     -----
@@ -100,7 +153,7 @@ def vehicle_forces(veh, X, V, u_yd, speed, F, udot_yd, work):
         a = veh.el_body[e, 0]
         b = veh.el_body[e, 1]
         _point_motion(X, V, a, arm[e, 0], arm[e, 1], arm[e, 2], work, 0)
-        _point_motion(X, V, b, arm[e, 3], arm[e, 4], arm[e, 5], work, 6)
+        _child_motion(X, V, b, arm[e, 3], arm[e, 4], arm[e, 5], fr, curved, work, 6)
         fx = -veh.el_k[e, 0] * (work[0] - work[6]) - veh.el_c[e, 0] * (work[3] - work[9]) + veh.el_f0[e, 0]
         fy = -veh.el_k[e, 1] * (work[1] - work[7]) - veh.el_c[e, 1] * (work[4] - work[10]) + veh.el_f0[e, 1]
         fz = -veh.el_k[e, 2] * (work[2] - work[8]) - veh.el_c[e, 2] * (work[5] - work[11]) + veh.el_f0[e, 2]
@@ -111,6 +164,8 @@ def vehicle_forces(veh, X, V, u_yd, speed, F, udot_yd, work):
         c = veh.roll_body[r, 0]
         t = veh.roll_body[r, 1]
         m = veh.roll_k[r] * (X[5 * c + 2] - X[5 * t + 2])
+        if curved:
+            m -= veh.roll_k[r] * fr[t, FR_DPHI]
         F[5 * c + 2] -= m
         F[5 * t + 2] += m
     # anti-yaw dampers (eq. 19 with series stiffness): longitudinal, tension-free sign convention
@@ -123,7 +178,7 @@ def vehicle_forces(veh, X, V, u_yd, speed, F, udot_yd, work):
         a = veh.yd_body[d, 0]
         b = veh.yd_body[d, 1]
         _point_motion(X, V, a, arm[d, 0], arm[d, 1], arm[d, 2], work, 0)
-        _point_motion(X, V, b, arm[d, 3], arm[d, 4], arm[d, 5], work, 6)
+        _child_motion(X, V, b, arm[d, 3], arm[d, 4], arm[d, 5], fr, curved, work, 6)
         ext = work[0] - work[6]
         vext = work[3] - work[9]
         if ks > 0.0:
@@ -138,5 +193,17 @@ def vehicle_forces(veh, X, V, u_yd, speed, F, udot_yd, work):
     for j in range(4):
         k = 5 * (3 + j)
         omega = speed / veh.r0 + V[k + 3]
-        F[k + 2] += veh.I_wy * omega * V[k + 4]
-        F[k + 4] -= veh.I_wy * omega * V[k + 2]
+        if curved:
+            F[k + 2] += veh.I_wy * omega * (V[k + 4] + fr[3 + j, FR_WZ])
+            F[k + 4] -= veh.I_wy * omega * (V[k + 2] + fr[3 + j, FR_WX])
+        else:
+            F[k + 2] += veh.I_wy * omega * V[k + 4]
+            F[k + 4] -= veh.I_wy * omega * V[k + 2]
+    if curved:
+        for b in range(7):
+            k = 5 * b
+            m = veh.mass[k]
+            F[k] += m * (fr[b, FR_QY] + veh.z_cg[b] * fr[b, FR_ALX])
+            F[k + 1] += m * fr[b, FR_AZ]
+            F[k + 2] -= veh.mass[k + 2] * fr[b, FR_ALX]
+            F[k + 4] -= veh.mass[k + 4] * fr[b, FR_ALZ]
