@@ -309,15 +309,16 @@ def _aggregates(kp, ch):
 
 
 @njit(refcount=False)
-def _acc_signal(kp, A, fr, c):
+def _acc_signal(veh, kp, A, fr, c):
     """Car-body acceleration signal ``c`` (lateral, vertical, roll, pitch, yaw) as an accelerometer
     on the body sees it: relative to the track frame, plus on a curve the frame's own part --
-    the unbalanced lateral acceleration ``-FR_QY``, the vertical ``-FR_AZ`` and the frame's roll
-    and yaw accelerations."""
+    the unbalanced lateral acceleration ``-FR_QY``, the lateral acceleration of the frame point
+    at the CG height as the frame rolls, the vertical ``-FR_AZ`` and the frame's roll and yaw
+    accelerations."""
     a = A[c]
     if kp.curved:
         if c == 0:
-            a -= fr[0, FR_QY]
+            a -= fr[0, FR_QY] + veh.z_cg[0] * fr[0, FR_ALX]
         elif c == 1:
             a -= fr[0, FR_AZ]
         elif c == 2:
@@ -536,7 +537,7 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
     for sec in range(sos_acc.shape[0]):
         dc_acc *= (sos_acc[sec, 0] + sos_acc[sec, 1] + sos_acc[sec, 2]) / (sos_acc[sec, 3] + sos_acc[sec, 4] + sos_acc[sec, 5])
     for c in range(5):
-        a0 = _acc_signal(kp, A, fr, c)
+        a0 = _acc_signal(veh, kp, A, fr, c)
         _filter_start(sos_acc, zi_acc, za, SIG_ACC + c, a0)
         _filter_start(sos_store, zi_store, zs, SIG_ACC + c, dc_acc * a0)
     lift = np.zeros(8)
@@ -615,7 +616,7 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
                 sige[SIG_P + k] = _filter_step(sos, zf, SIG_P + k, diag[j, w, kp.diag_p])
                 sige[SIG_Q + k] = _filter_step(sos, zf, SIG_Q + k, diag[j, w, kp.diag_q])
         for c in range(5):
-            sige[SIG_ACC + c] = _filter_step(sos_acc, za, SIG_ACC + c, _acc_signal(kp, A, fr, c))
+            sige[SIG_ACC + c] = _filter_step(sos_acc, za, SIG_ACC + c, _acc_signal(veh, kp, A, fr, c))
         for c in range(N_SIG):
             sigf[c] = _filter_step(sos_store, zs, c, sige[c])
         for c in range(n_ch):

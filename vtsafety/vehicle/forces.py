@@ -73,6 +73,39 @@ def _child_motion(X, V, body, ax, ay, az, fr, curved, out, off):
 
 
 @njit(refcount=False)
+def _preload_lever(veh, X, a, b, arm, fz, fr, work, F):
+    """Moments of a vertical preload ``fz`` (on body a, -fz on b) acting along one line through
+    the midpoint of the two displaced attachment points, instead of at the nominal arms.
+
+    First-order element kinematics apply the preload at each body's nominal arm, so a body
+    displaced or rolled on its springs carries its weight as if it were centred: the pair is a
+    couple ``fz x (r_a - r_b)`` and the P-delta moment of the suspension is lost.  In a curve the
+    car body's quasi-static offset on its secondary suspension (about 25 mm at 0.5 m/s^2) makes
+    that a quarter of the load transfer.  ``work[0:3]``, ``work[6:9]`` hold the displacements of
+    the two attachment points (as computed for the element).
+    """
+    ka = 5 * a
+    kb = 5 * b
+    pha, bea, psa = X[ka + 2], X[ka + 3], X[ka + 4]
+    phb = X[kb + 2] + fr[b, FR_DPHI]
+    beb = X[kb + 3]
+    psb = X[kb + 4] + fr[b, FR_DPSI]
+    # rotation parts theta x arm of each point's displacement
+    rax = bea * arm[2] - psa * arm[1]
+    ray = psa * arm[0] - pha * arm[2]
+    rbx = beb * arm[5] - psb * arm[4]
+    rby = psb * arm[3] - phb * arm[5]
+    hx = 0.5 * (work[0] - work[6])
+    hy = 0.5 * (work[1] - work[7])
+    # lever of the force on a about a's CG beyond its nominal arm: rot_a - half the gap; on b:
+    # rot_b + half the gap (the force -fz)
+    F[ka + 2] += (ray - hy) * fz
+    F[ka + 3] -= (rax - hx) * fz
+    F[kb + 2] -= (rby + hy) * fz
+    F[kb + 3] += (rbx + hx) * fz
+
+
+@njit(refcount=False)
 def _apply(F, body, ax, ay, az, fx, fy, fz):
     """Add the force (fx, fy, fz) acting at arm a to the generalised forces of a body."""
     k = 5 * body
@@ -159,6 +192,8 @@ def vehicle_forces(veh, X, V, u_yd, speed, F, udot_yd, work, fr, curved):
         fz = -veh.el_k[e, 2] * (work[2] - work[8]) - veh.el_c[e, 2] * (work[5] - work[11]) + veh.el_f0[e, 2]
         _apply(F, a, arm[e, 0], arm[e, 1], arm[e, 2], fx, fy, fz)
         _apply(F, b, arm[e, 3], arm[e, 4], arm[e, 5], -fx, -fy, -fz)
+        if curved and veh.el_f0[e, 2] != 0.0:
+            _preload_lever(veh, X, a, b, arm[e], veh.el_f0[e, 2], fr, work, F)
     # anti-roll bars (eq. 20)
     for r in range(veh.roll_body.shape[0]):
         c = veh.roll_body[r, 0]
