@@ -14,4 +14,9 @@ PAPER_INDICES = (
     "carbody_acc_lateral",
 )
 
-__all__ = ["PAPER_INDICES"]
+#: Indices evaluated in addition on a curved line (EN 14363's track shift force), and the
+#: curve channel kept beside them (the quasi-static cant deficiency of each speed).
+CURVE_INDICES = ("track_shift_force",)
+CURVE_CHANNELS = ("unbalanced_acceleration",)
+
+__all__ = ["CURVE_CHANNELS", "CURVE_INDICES", "PAPER_INDICES"]

@@ -36,6 +36,7 @@ import h5py
 import numpy as np
 
 from vtsafety.config import INDEX_NAMES, LIMIT_KINDS, Scenario
+from vtsafety.indices import CURVE_CHANNELS, CURVE_INDICES
 from vtsafety.errors import ConfigError, StoreError
 from vtsafety.io import hdf5 as h5io
 from vtsafety.samples import VARIABLES, SampleSet, read_samples
@@ -101,13 +102,15 @@ class VehicleTrackRunner:
 
     def channels(self, scenario: Scenario) -> ChannelSpec:
         from vtsafety import dynamics
+        from vtsafety.study import evaluation_params, line_model
 
-        all_names = tuple(dynamics.CHANNELS)
-        units = dict(zip(all_names, dynamics.CHANNEL_UNITS))
-        descriptions = dict(zip(all_names, dynamics.CHANNEL_DESCRIPTIONS))
+        n_floor = len(evaluation_params(scenario).floor_points)
+        all_names, all_units, all_desc = dynamics.channel_table(n_floor, curved=line_model(scenario).curved)
+        units = dict(zip(all_names, all_units))
+        descriptions = dict(zip(all_names, all_desc))
         names = all_names
         if scenario.output.channels == "indices" and not self.all_channels:
-            names = tuple(n for n in INDEX_NAMES if n in all_names)
+            names = tuple(n for n in INDEX_NAMES + CURVE_INDICES + CURVE_CHANNELS if n in all_names)
         return ChannelSpec(
             names=names,
             units=tuple(units[n] for n in names),
@@ -167,7 +170,7 @@ class VehicleTrackRunner:
         result = dynamics.run_sample(model, x=x, rail_irregularity=rail, speed=speed)
         if result.status != dynamics.RUN_OK:
             return result.status, result.reason or f"status {result.status}", None, None, None
-        index = [dynamics.CHANNELS.index(c) for c in channels]
+        index = [model.channels.index(c) for c in channels]
         positions = output_positions(samples.scenario)
         if result.position.shape != positions.shape or not np.allclose(result.position, positions, rtol=0, atol=1e-6):
             raise RuntimeError(

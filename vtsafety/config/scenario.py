@@ -608,6 +608,9 @@ class Limits(Section):
     wheelset_lateral_force: Optional[Force] = Field(None, description="Wheelset lateral force H limit [N]", gt=0)
     carbody_acc_vertical: Optional[Acceleration] = Field(None, description="Car-body vertical acceleration limit (absolute value) [m/s^2]", gt=0)
     carbody_acc_lateral: Optional[Acceleration] = Field(None, description="Car-body lateral acceleration limit (absolute value) [m/s^2]", gt=0)
+    track_shift_force: Optional[Force] = Field(
+        None, gt=0, description="Track shift force limit (SY, 2 m sliding mean; curved lines only); default "
+                                "EN 14363's 10 kN + P0/3 whatever the limit set [N]")
 
 
 # Named limit sets.  'paper' = the paper's section 3.2 values; 'code' = the usual code limits
@@ -878,7 +881,7 @@ class Scenario(Section):
         h = base["wheelset_lateral_force"]
         if isinstance(h, str):  # '10kN+P0/3' with P0 the static axle load
             h = 10e3 + self.static_axle_load() / 3.0
-        return {
+        out = {
             "load_reduction_left": float(base["load_reduction"]),
             "load_reduction_right": float(base["load_reduction"]),
             "derailment_left": float(base["derailment"]),
@@ -887,6 +890,14 @@ class Scenario(Section):
             "carbody_acc_vertical": float(base["carbody_acc_vertical"]),
             "carbody_acc_lateral": float(base["carbody_acc_lateral"]),
         }
+        if self.is_curved():
+            sy = self.evaluation.limits.track_shift_force
+            out["track_shift_force"] = float(sy) if sy is not None else 10e3 + self.static_axle_load() / 3.0
+        return out
+
+    def is_curved(self) -> bool:
+        """True when the line has curvature or cant anywhere."""
+        return any(k[1] != 0.0 or k[2] != 0.0 for k in self.line_knots())
 
     def static_axle_load(self, g: float = 9.81) -> float:
         """Static axle load P0 of the symmetric vehicle [N]: (m_c/4 + m_t/2 + m_w)·g."""
@@ -906,6 +917,7 @@ LIMIT_KINDS = {
     "wheelset_lateral_force": "absolute",
     "carbody_acc_vertical": "absolute",
     "carbody_acc_lateral": "absolute",
+    "track_shift_force": "absolute",
 }
 
 __all__ = ["Scenario", "INDEX_NAMES", "LIMIT_SETS", "LIMIT_KINDS"]

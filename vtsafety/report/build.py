@@ -150,6 +150,45 @@ def pairing_info(scenario_yaml: str) -> dict | None:
     }
 
 
+def line_info(scenario_yaml: str, speeds) -> dict | None:
+    """The line of a curved scenario: its segments, and per speed the unbalanced lateral
+    acceleration and cant deficiency at the car body when the leading wheelset is at the middle
+    of the evaluation window (None for tangent track or a scenario that does not validate)."""
+    from vtsafety.config.loader import scenario_from_text
+    from vtsafety.errors import ConfigError
+    from vtsafety.line import evaluate, unbalanced_acceleration
+    from vtsafety.study import line_model
+
+    try:
+        sc = scenario_from_text(scenario_yaml)
+    except (ConfigError, ValueError, TypeError):
+        return None
+    if not sc.is_curved():
+        return None
+    line = line_model(sc)
+    g = sc.vehicle.geometry
+    s_front = sc.solver.lead_in + 0.5 * sc.solver.evaluation_length
+    s_car = s_front - (g.half_bogie_distance + g.half_wheelbase)
+    at = evaluate(line, np.array([s_car]))
+    kappa, phi = float(at["kappa"][0]), float(at["phi"][0])
+    start, segs = sc.line.elements()
+    rows = []
+    for v in speeds:
+        aq = float(unbalanced_acceleration(float(v), kappa, phi))
+        rows.append({"speed_kmh": float(to_kmh(float(v))), "unbalanced_acceleration_m_s2": aq,
+                     "cant_deficiency_mm": aq * line.rail_spacing / 9.81 * 1e3})
+    return {
+        "start_m": float(start),
+        "segments": [{"type": s.type, "length_m": float(s.length), "radius_m": None if s.radius is None else float(s.radius),
+                      "direction": s.direction if s.type == "curve" else None,
+                      "cant_mm": float(s.cant * 1e3) if s.type == "curve" else None} for s in segs],
+        "reference_position_m": float(s_car),
+        "radius_m": float(1.0 / abs(kappa)) if kappa != 0.0 else None,
+        "cant_mm": float(line.rail_spacing * np.sin(abs(phi)) * 1e3),
+        "speeds": rows,
+    }  # fmt: skip
+
+
 def processing_info(scenario_yaml: str) -> dict | None:
     """How the indices were evaluated and stored, in words, from the stored scenario (None if it
     does not validate, e.g. a file written by a foreign tool)."""
@@ -284,6 +323,7 @@ def _plan(ev: Evolution, names: Sequence[str], speed_rows: Sequence[int], requir
         "results": results,
         "overall": {"verdict": overall, "failed": failed},
         "ride_comfort": _ride_comfort(ev, speed_rows),
+        "line": line_info(ev.scenario_yaml, [ev.speed[s] for s in speed_rows]),
         "comparison": None,
         "files": {},
     }
@@ -400,6 +440,9 @@ def _write_tables(tdir: Path, summary: dict) -> list[Path]:
         for stat in ("min", "max"):
             rows.append([sp["speed_kmh"], stat] + [by[(n, sp["speed_kmh"])][f"reliability_{stat}"] for n in names])
     files.append(_csv(tdir / "table3.csv", ["speed_kmh", "statistic"] + names, rows))
+    if summary.get("line"):
+        keys = ["speed_kmh", "unbalanced_acceleration_m_s2", "cant_deficiency_mm"]
+        files.append(_csv(tdir / "line.csv", keys, [[r[k] for k in keys] for r in summary["line"]["speeds"]]))
     if summary.get("ride_comfort"):
         keys = ["speed_kmh", "direction", "samples", "probability_finished", "mean", "median", "q997", "max", "grade"]
         files.append(_csv(tdir / "sperling.csv", keys, [[r[k] for k in keys] for r in summary["ride_comfort"]]))
@@ -500,6 +543,16 @@ def _make_plots(pdir: Path, ev: Evolution, other: Evolution | None, summary: dic
                                            values=values, limit_value=d.extreme_limit(), name=name)  # fmt: skip
             add("speed", name, None, files,
                 f"{name}: extreme value over the window at 68.3/95.4/99.7 % probability versus speed")
+            line = summary.get("line")
+            if line and name.startswith(("derailment", "wheelset_lateral_force", "track_shift_force")):
+                deficiency = np.array([r["cant_deficiency_mm"] for r in line["speeds"]])[order]
+                files = plots.speed_dependence(
+                    pdir / f"deficiency_{slug}", title=f"{name}: extreme value versus cant deficiency",
+                    units=d.extreme_units, speed_kmh=kmh[list(speed_rows)][order], values=values,
+                    limit_value=d.extreme_limit(), name=name, x=deficiency, x_label="cant deficiency [mm]")
+                add("deficiency", name, None, files,
+                    f"{name}: extreme value at 68.3/95.4/99.7 % probability versus the cant deficiency "
+                    f"(R = {line['radius_m']:g} m, cant {line['cant_mm']:g} mm; negative: cant excess)")
         if other is not None:
             b = other.indices[name].arrays
             cmp_rows = {r["speed_kmh"]: r for r in summary["comparison"]["results"] if r["index"] == name}

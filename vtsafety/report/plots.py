@@ -67,6 +67,8 @@ QUANTITY = (
     ("load_reduction", "wheel load reduction ΔP/P"),
     ("derailment", "derailment coefficient Q/P"),
     ("wheelset_lateral_force", "wheelset lateral force H"),
+    ("track_shift_force", "track shift force ΣY (2 m)"),
+    ("unbalanced_acceleration", "unbalanced lateral acceleration"),
     ("carbody_acc_vertical", "car-body vertical acceleration"),
     ("carbody_acc_lateral", "car-body lateral acceleration"),
 )
@@ -245,21 +247,26 @@ def mileage(stem: Path, *, title: str, units: str, position: np.ndarray, mean: n
 
 
 def speed_dependence(stem: Path, *, title: str, units: str, speed_kmh: np.ndarray,
-                     values: Sequence[tuple[str, np.ndarray]], limit_value: float, name: str = "x") -> list[Path]:  # fmt: skip
-    """Extreme value at several probabilities versus speed (paper Fig. 14)."""
+                     values: Sequence[tuple[str, np.ndarray]], limit_value: float, name: str = "x",
+                     x: np.ndarray | None = None, x_label: str | None = None) -> list[Path]:  # fmt: skip
+    """Extreme value at several probabilities versus speed (paper Fig. 14), or versus another
+    per-speed quantity ``x`` (e.g. the cant deficiency; the CSV keeps the speed beside it)."""
     fig, ax = _figure(size=(8.0, 4.2))
     a = ax[0, 0]
+    xs = speed_kmh if x is None else x
     for label, v in values:
-        a.plot(speed_kmh, v, marker="o", linewidth=1.2, label=label)
+        a.plot(xs, v, marker="o", linewidth=1.2, label=label)
     if math.isfinite(limit_value):
         a.axhline(limit_value, color="crimson", linestyle="--", linewidth=1.0, label="limit")
-    a.set_xlabel("speed [km/h]")
+    a.set_xlabel("speed [km/h]" if x is None else x_label)
     a.set_ylabel(f"extreme value of the {quantity(name)}" + _unit(units))
     a.grid(alpha=0.3)
     _legend(a)
     a.set_title(title)
-    header = ["speed [km/h]"] + [f"W at {label} [{units or '1'}]" for label, _v in values]
-    return _save(fig, stem, header, [[float(v)] + [float(col[i]) for _l, col in values] for i, v in enumerate(speed_kmh)])
+    header = ["speed [km/h]"] + ([] if x is None else [x_label]) + [f"W at {label} [{units or '1'}]" for label, _v in values]
+    rows = [[float(v)] + ([] if x is None else [float(x[i])]) + [float(col[i]) for _l, col in values]
+            for i, v in enumerate(speed_kmh)]
+    return _save(fig, stem, header, rows)
 
 
 __all__ = ["cdf_panels", "cdf_section", "mileage", "pdf_surface", "pretty_units", "quantity", "require_matplotlib",

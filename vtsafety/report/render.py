@@ -13,6 +13,7 @@ from typing import Callable
 SECTIONS = (
     ("verdicts", "Verdicts"),
     ("summary", "Scenario summary"),
+    ("line", "Line: curve and cant deficiency"),
     ("provenance", "Provenance"),
     ("table3", "Probability of staying within the limits (Table 3)"),
     ("first-passage", "First-passage reliability"),
@@ -37,6 +38,24 @@ table{display:block;max-width:100%;overflow-x:auto}
 .fail{color:#a00;font-weight:bold}.other{color:#666;font-weight:bold}figure{margin:1em 0}
 img{max-width:100%}pre{background:#f6f6f6;padding:0.5em;overflow:auto}
 """
+
+
+def _hidden(sid: str, summary: dict) -> bool:
+    """Sections without content for this summary (no comparison, tangent track)."""
+    return (sid == "comparison" and summary.get("comparison") is None) or (sid == "line" and not summary.get("line"))
+
+
+def line_text(line: dict) -> str:
+    """The line in one sentence."""
+    parts = []
+    for s in line["segments"]:
+        if s["type"] == "curve":
+            parts.append(f"{s['direction']} curve R = {s['radius_m']:g} m, cant {s['cant_mm']:g} mm, {s['length_m']:g} m")
+        else:
+            parts.append(f"{s['type']} {s['length_m']:g} m")
+    return (f"From {line['start_m']:g} m: " + "; ".join(parts) + ". Unbalanced lateral acceleration "
+            f"V²/R cos φ − g sin φ and cant deficiency at the car body with the leading wheelset at the middle of "
+            f"the evaluation window ({line['reference_position_m']:g} m); positive: deficiency, negative: excess.")
 
 
 def _f(v, digits: int = 4, fmt: str = "f") -> str:
@@ -73,6 +92,10 @@ def _tables(summary: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
         for stat in ("min", "max"):
             rows.append([f"{v:g} km/h", stat.capitalize()] + [_f(res[(n, v)][f"reliability_{stat}"]) for n in names])
     out["table3"] = (["speed", ""] + names, rows)
+    line = summary.get("line")
+    out["line"] = (["speed", "", "unbalanced lateral acceleration [m/s²]", "cant deficiency [mm]"],
+                   [[f"{r['speed_kmh']:g} km/h", "", _f(r["unbalanced_acceleration_m_s2"], 3),
+                     _f(r["cant_deficiency_mm"], 1)] for r in (line["speeds"] if line else [])])
     speeds = [sp["speed_kmh"] for sp in summary["speeds"]]
     rows = []
     for n in names:
@@ -200,10 +223,10 @@ def render_html(summary: dict, scenario_yaml: str) -> str:
     p.append(f'<table class="matrix"><thead><tr><th class="l">index</th>{cells}</tr></thead><tbody>{body}</tbody></table>')
     p.append('<nav><ul class="toc">' + "".join(
         f'<li><a href="#{sid}">{e(title)}</a></li>' for sid, title in SECTIONS
-        if not (sid == "comparison" and summary.get("comparison") is None)) + "</ul></nav>")  # fmt: skip
+        if not _hidden(sid, summary)) + "</ul></nav>")  # fmt: skip
 
     for sid, title in SECTIONS:
-        if sid == "comparison" and summary.get("comparison") is None:
+        if _hidden(sid, summary):
             continue
         p.append(f'<section id="{sid}"><h2>{e(title)}</h2>')
         if sid == "verdicts":
@@ -217,6 +240,8 @@ def render_html(summary: dict, scenario_yaml: str) -> str:
         elif sid == "summary":
             p.append("<table>" + "".join(f'<tr><th class="l">{e(k)}</th><td class="l">{e(v)}</td></tr>'
                                          for k, v in _summary_items(summary)) + "</table>")  # fmt: skip
+        elif sid == "line":
+            p.append(f"<p>{e(line_text(summary['line']))}</p>" + table("line"))
         elif sid == "provenance":
             p.append("<table>" + "".join(f'<tr><th class="l">{e(str(k))}</th><td class="l">{e(str(v))}</td></tr>'
                                          for k, v in summary["provenance"].items()) + "</table>")  # fmt: skip
@@ -292,6 +317,7 @@ def render_markdown(summary: dict, scenario_yaml: str) -> str:
         "verdicts": lambda: [f"- {verdict_line(r, summary, lim[r['index']])}" for r in summary["results"]] + [""],
         "summary": lambda: ["| item | value |", "|:---|:---|"]
         + [f"| {_md_cell(k)} | {_md_cell(v)} |" for k, v in _summary_items(summary)] + [""],
+        "line": lambda: [line_text(summary["line"]), ""] + table("line"),
         "provenance": lambda: ["| key | value |", "|:---|:---|"]
         + [f"| {_md_cell(k)} | {_md_cell(v)} |" for k, v in summary["provenance"].items()] + [""],
         "table3": lambda: ["Minimum and maximum over the mileage of the instantaneous probability that each "
@@ -317,7 +343,7 @@ def render_markdown(summary: dict, scenario_yaml: str) -> str:
         "scenario": lambda: ["```yaml", scenario_yaml.rstrip("\n"), "```", ""],
     }  # fmt: skip
     p += table("matrix")
-    shown = [(sid, title) for sid, title in SECTIONS if not (sid == "comparison" and summary.get("comparison") is None)]
+    shown = [(sid, title) for sid, title in SECTIONS if not _hidden(sid, summary)]
     p += ["Contents: " + " · ".join(f"[{title}](#{sid})" for sid, title in shown), ""]
     for sid, title in shown:
         p += [f'<a id="{sid}"></a>', "", f"## {title}", ""] + lines[sid]()
