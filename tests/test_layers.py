@@ -1,6 +1,6 @@
 """The import layering: the numerical core never imports the scenario, file or command layers.
 
-The core packages (vehicle, track, contact, irregularity, dynamics, and the PDEM solver) take
+The core packages (vehicle, track, contact, irregularity, line, dynamics, and the PDEM solver) take
 plain arrays and typed model objects; reading scenarios (``vtsafety.config``), files
 (``vtsafety.io``), the pipeline steps and the command line sit above them.  The one exception is
 ``pdem/store.py``, which is the PDEM's file layer (it reads histories.h5 and writes evolution.h5).
@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "vtsafety"
-CORE = ("vehicle", "track", "contact", "irregularity", "dynamics", "pdem")
+CORE = ("vehicle", "track", "contact", "irregularity", "line", "dynamics", "pdem")
 UPPER = ("vtsafety.config", "vtsafety.io", "vtsafety.cli", "vtsafety.report", "vtsafety.simulate",
          "vtsafety.study", "vtsafety.samples", "vtsafety.run", "vtsafety.api")
 FILE_LAYERS = {"pdem/store.py"}

@@ -90,6 +90,9 @@ def _validator():
 def test_page_has_every_section(files):
     page = (files["report"] / "index.html").read_text()
     for sid, title in SECTIONS:
+        if sid == "line":  # tangent track here: no line section (see the curved-line test)
+            assert f'<section id="{sid}">' not in page
+            continue
         assert f'<section id="{sid}">' in page, sid
     # one verdict line per index and speed
     assert page.count('<li class="verdict">') == len(CHANNELS) * len(SPEEDS_KMH)
@@ -116,10 +119,33 @@ def test_markdown_page_has_every_section(files, tmp_path):
     page = (out / "index.md").read_text()
     assert not (out / "index.html").exists()
     for sid, title in SECTIONS:
-        if sid != "comparison":  # no --compare here
+        if sid not in ("comparison", "line"):  # no --compare here, tangent track
             assert f"## {title}" in page, title
     assert "## Comparison" not in page
     _validator().validate(_summary(out))
+
+
+def test_a_curved_line_gets_its_section_and_table(files):
+    from vtsafety.report.build import line_info
+    from vtsafety.report.render import render_html, render_markdown
+
+    summary = _summary(files["report"])
+    yaml_text = "line: {curve: {radius: 700 m, cant: 120 mm, transition: 120 m, length: 400 m, start: 30 m}}\n" \
+                "solver: {lead_in: 170 m, evaluation_length: 360 m}\n"
+    summary["line"] = line_info(yaml_text, [60 / 3.6, 130 / 3.6])
+    _validator().validate(summary)
+    rows = summary["line"]["speeds"]
+    # V^2/R cos(phi) - g sin(phi), sin(phi) = 0.12 / 1.5, and deficiency = a_q s / g
+    for r, v in zip(rows, (60 / 3.6, 130 / 3.6)):
+        phi = np.arcsin(0.08)
+        assert r["unbalanced_acceleration_m_s2"] == pytest.approx(v**2 / 700 * np.cos(phi) - 9.81 * np.sin(phi))
+        assert r["cant_deficiency_mm"] == pytest.approx(r["unbalanced_acceleration_m_s2"] * 1500 / 9.81)
+    assert rows[0]["cant_deficiency_mm"] < 0 < rows[1]["cant_deficiency_mm"]
+    page = render_html(summary, yaml_text)
+    assert '<section id="line">' in page and 'href="#line"' in page and "R = 700 m" in page
+    md = render_markdown(summary, yaml_text)
+    assert "## Line: curve and cant deficiency" in md and f"{rows[1]['cant_deficiency_mm']:.1f}" in md
+    assert line_info("name: t\n", [50.0]) is None  # tangent track
 
 
 def test_every_figure_is_a_valid_image(files):

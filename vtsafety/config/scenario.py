@@ -529,6 +529,19 @@ class Line(Section):
     def _one_form(self):
         if self.curve is not None and self.segments:
             raise ValueError("give either segments or the curve shorthand, not both")
+        _, segs = self.elements()
+        prev = None
+        for i, s in enumerate(list(segs) + [None]):
+            if s is not None and s.type == "transition":
+                prev = s
+                continue
+            cant_before = 0.0 if prev is None or prev.type != "curve" else prev.cant * (1 if prev.direction == "left" else -1)
+            cant_after = 0.0 if s is None or s.type != "curve" else s.cant * (1 if s.direction == "left" else -1)
+            if (prev is None or prev.type != "transition") and cant_before != cant_after:
+                where = f"segment {i + 1}" if s is not None else f"the end of segment {i}"
+                raise ValueError(f"the cant changes without a transition at {where}: cant can only ramp "
+                                 "(a step would lift one rail abruptly)")
+            prev = s
         return self
 
     def elements(self) -> tuple[float, tuple[LineSegment, ...]]:

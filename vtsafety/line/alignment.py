@@ -73,7 +73,8 @@ def alignment_knots(segments: Sequence[Segment], *, start: float = 0.0,
 
 
 def alignment_warnings(segments: Sequence[Segment]) -> list[str]:
-    """Curvature or cant steps between consecutive segments (no transition between them)."""
+    """Curvature (or cant) steps between consecutive segments without a transition between them
+    (the scenario refuses cant steps; a curvature step is a common idealisation, warned of)."""
     out = []
     segs = list(segments)
     for i in range(len(segs) + 1):
@@ -90,8 +91,8 @@ def alignment_warnings(segments: Sequence[Segment]) -> list[str]:
         if ca != cb or ha != hb:
             where = f"between segments {i} and {i + 1}" if 0 < i < len(segs) else (
                 "at the start of segment 1" if i == 0 else f"at the end of segment {len(segs)}")
-            out.append(f"curvature/cant step {where} (no transition): the model sees a jump in the "
-                       "lateral acceleration and in the rail height")
+            out.append(f"curvature step {where} (no transition): the unbalanced lateral acceleration "
+                       "jumps there")
     return out
 
 
