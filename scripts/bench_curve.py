@@ -4,7 +4,8 @@
 
 Runs the scenario's model (slab track, table contact, moving segment) on one core twice per
 repeat -- once with the scenario's line, once with the line removed (tangent) -- over the same
-run (``--length`` metres after a 50 m lead-in, the first representative point's irregularity),
+run (the scenario's lead-in, over the entry transition, then ``--length`` metres of the curve;
+the first representative point's irregularity),
 and prints the wall time per time step and the real-time factor of each, and their ratio (the
 issue's bar: a curve within 15 % of tangent track).  Compilation is excluded (a warm-up run of
 each first).
@@ -37,12 +38,8 @@ def main(argv=None) -> int:
 
     base = load_scenario(args.scenario)
     data = base.model_dump(mode="json")
-    data["solver"].update(lead_in=50.0, evaluation_length=args.length)
+    data["solver"].update(evaluation_length=args.length)
     data["sampling"].update(points=2)
-    # keep the curve where the run is: start the entry transition at once
-    data["line"] = dict(data["line"])
-    if data["line"].get("curve"):
-        data["line"]["curve"] = dict(data["line"]["curve"], start=0.0, transition=20.0)
     curved = Scenario.model_validate(data)
     tangent_data = dict(data)
     tangent_data["line"] = {}

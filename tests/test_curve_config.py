@@ -15,10 +15,11 @@ from vtsafety.errors import ConfigError
      "give either segments or the curve shorthand"),
     ("line: {segments: [{type: tangent, length: 5 m, radius: 300 m}]}", "a tangent takes no radius"),
     ("line: {segments: [{type: transition, length: -5 m}]}", "[line -> segments -> 0 -> length]"),
-    ("line: {segments: [{type: curve, length: 100 m, radius: 500 m, cant: 50 mm}]}",
+    ("line: {start: 10 m, segments: [{type: curve, length: 100 m, radius: 500 m, cant: 50 mm}]}",
      "the cant changes without a transition at segment 1"),
-    ("line: {curve: {radius: 700 m, cant: 120 mm, length: 10 m}}", "the cant changes without a transition"),
+    ("line: {curve: {radius: 700 m, cant: 120 mm, length: 10 m, start: 5 m}}", "the cant changes without a transition"),
     ("line: {segments: [{type: spiral, length: 5 m}]}", "[line -> segments -> 0 -> type]"),
+    ("line: {segments: [{type: curve, length: 100 m, radius: 3000 m}]}", "the run starts at 0 m on tangent track"),
 ])
 def test_bad_lines_are_refused_with_their_place(text, message):
     with pytest.raises(ConfigError) as exc:

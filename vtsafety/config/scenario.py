@@ -529,7 +529,10 @@ class Line(Section):
     def _one_form(self):
         if self.curve is not None and self.segments:
             raise ValueError("give either segments or the curve shorthand, not both")
-        _, segs = self.elements()
+        start, segs = self.elements()
+        if start == 0.0 and segs and segs[0].type == "curve":
+            raise ValueError("the run starts at 0 m on tangent track (the static equilibrium is solved there): "
+                             "begin with a transition or a tangent, or set the line's start beyond 0 m")
         prev = None
         for i, s in enumerate(list(segs) + [None]):
             if s is not None and s.type == "transition":

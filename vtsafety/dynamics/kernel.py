@@ -329,6 +329,21 @@ def _acc_signal(veh, kp, A, fr, c):
 
 
 @njit(refcount=False)
+def _ring_mean(ring, sums, m, at, first, x):
+    """Push ``x`` into row ``m`` of a ring buffer at slot ``at`` and return the row's mean
+    (``first``: fill the whole row with ``x``, the static state)."""
+    n = ring.shape[1]
+    if first:
+        for i in range(n):
+            ring[m, i] = x
+        sums[m] = x * n
+    else:
+        sums[m] += x - ring[m, at]
+        ring[m, at] = x
+    return sums[m] / n
+
+
+@njit(refcount=False)
 def _curve_channels(kp, fr, ring, sums, at, first, ch):
     """Curve channels of ``ch`` (after the aggregates): design curvature, cant and unbalanced
     lateral acceleration at the car body, and the track shift force of each wheelset -- the
@@ -339,17 +354,8 @@ def _curve_channels(kp, fr, ring, sums, at, first, ch):
     ch[g + CC_KAPPA] = kappa
     ch[g + CC_CANT] = -sgn * kp.rail_spacing * np.sin(fr[0, FR_PHI])
     ch[g + CC_AQ] = -sgn * fr[0, FR_QY]
-    n = ring.shape[1]
     for j in range(4):
-        x = ch[CH_H + j]
-        if first:
-            for i in range(n):
-                ring[j, i] = x
-            sums[j] = x * n
-        else:
-            sums[j] += x - ring[j, at]
-            ring[j, at] = x
-        ch[g + CC_SY + j] = sums[j] / n
+        ch[g + CC_SY + j] = _ring_mean(ring, sums, j, at, first, ch[CH_H + j])
     _curve_aggregate(kp, ch)
 
 
@@ -371,18 +377,9 @@ N_SLIDE = 12  # channels with a sliding mean: the 8 Q/P, then the 4 H
 def _slide(ring, sums, at, ch, first):
     """Trailing sliding mean over ``ring.shape[1]`` steps of the Q/P and H channels of ``ch``
     (in place); ``first`` fills the window with the current values (the static state)."""
-    n = ring.shape[1]
     for m in range(N_SLIDE):
         c = CH_QP + m if m < 8 else CH_H + (m - 8)
-        x = ch[c]
-        if first:
-            for i in range(n):
-                ring[m, i] = x
-            sums[m] = x * n
-        else:
-            sums[m] += x - ring[m, at]
-            ring[m, at] = x
-        ch[c] = sums[m] / n
+        ch[c] = _ring_mean(ring, sums, m, at, first, ch[c])
 
 
 @njit(refcount=False)

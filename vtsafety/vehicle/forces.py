@@ -26,18 +26,22 @@ from vtsafety.line.kernels import (
 
 
 @njit(refcount=False)
-def _point_motion(X, V, body, ax, ay, az, out, off):
-    """Displacement and velocity of an attachment point: out[off:off+3] and out[off+3:off+6]."""
-    k = 5 * body
-    y, z, ph, be, ps = X[k], X[k + 1], X[k + 2], X[k + 3], X[k + 4]
-    vy, vz, vph, vbe, vps = V[k], V[k + 1], V[k + 2], V[k + 3], V[k + 4]
-    # r = (0, y, z) + theta x a, theta = (ph, be, ps)
+def _motion(y, z, ph, be, ps, vy, vz, vph, vbe, vps, ax, ay, az, out, off):
+    """r = (0, y, z) + theta x a, theta = (ph, be, ps), and its rate, into out[off:off+6]."""
     out[off + 0] = be * az - ps * ay
     out[off + 1] = y + ps * ax - ph * az
     out[off + 2] = z + ph * ay - be * ax
     out[off + 3] = vbe * az - vps * ay
     out[off + 4] = vy + vps * ax - vph * az
     out[off + 5] = vz + vph * ay - vbe * ax
+
+
+@njit(refcount=False)
+def _point_motion(X, V, body, ax, ay, az, out, off):
+    """Displacement and velocity of an attachment point: out[off:off+3] and out[off+3:off+6]."""
+    k = 5 * body
+    _motion(X[k], X[k + 1], X[k + 2], X[k + 3], X[k + 4], V[k], V[k + 1], V[k + 2], V[k + 3], V[k + 4],
+            ax, ay, az, out, off)
 
 
 @njit(refcount=False)
@@ -46,26 +50,14 @@ def _point_motion_line(X, V, body, ax, ay, az, fr, out, off):
     the body's displacements plus its frame's offsets ``fr[body]`` (vtsafety.line.kernels)."""
     k = 5 * body
     f = fr[body]
-    y = X[k] + f[FR_DY]
-    z = X[k + 1]
-    ph = X[k + 2] + f[FR_DPHI]
-    be = X[k + 3]
-    ps = X[k + 4] + f[FR_DPSI]
-    vy = V[k] + f[FR_VY]
-    vz = V[k + 1]
-    vph = V[k + 2] + f[FR_VPHI]
-    vbe = V[k + 3]
-    vps = V[k + 4] + f[FR_VPSI]
-    out[off + 0] = be * az - ps * ay
-    out[off + 1] = y + ps * ax - ph * az
-    out[off + 2] = z + ph * ay - be * ax
-    out[off + 3] = vbe * az - vps * ay
-    out[off + 4] = vy + vps * ax - vph * az
-    out[off + 5] = vz + vph * ay - vbe * ax
+    _motion(X[k] + f[FR_DY], X[k + 1], X[k + 2] + f[FR_DPHI], X[k + 3], X[k + 4] + f[FR_DPSI],
+            V[k] + f[FR_VY], V[k + 1], V[k + 2] + f[FR_VPHI], V[k + 3], V[k + 4] + f[FR_VPSI],
+            ax, ay, az, out, off)
 
 
 @njit(refcount=False)
 def _child_motion(X, V, body, ax, ay, az, fr, curved, out, off):
+    """The lower body's attachment point of an element: through its frame offsets on a curve."""
     if curved:
         _point_motion_line(X, V, body, ax, ay, az, fr, out, off)
     else:
