@@ -258,3 +258,34 @@ solver: {{lead_in: 20 m, evaluation_length: 560 m}}
     y1 = np.median(res.histories[ch.index("y_ws1")][m])
     assert y1 < onset < -0.008
     assert np.median(res.histories[ch.index("QP_w1R")][m]) > 0.1  # the flange pushes the wheel inwards
+
+
+def test_cant_ramp_each_bogie_carries_its_share_in_its_own_frame():
+    # A slow cant ramp without curvature (a test case, not a real alignment): quasi-statically the
+    # rails under each bogie carry the lateral weight components of everything that bogie holds,
+    # each in the frame where it acts -- the wheelsets and the bogie at their own roll angle, and
+    # the car body's half weight, which reaches the bogie along the car body's vertical, at the
+    # bogie's roll angle (to first order).  Without the preload's tilt in the rolled bogie frame
+    # the front and rear sums would be off by +-m_c g phi' L_c / 2 (about 4 % here).
+    phi1 = -0.1
+    line = build_line([(30.0, 0.0, 0.0), (430.0, 0.0, phi1), (900.0, 0.0, phi1)])
+    p = VehicleParams()
+    model = build_model(solver=SolverParams(lead_in=20.0, ramp_length=10.0, evaluation_length=500.0), line=line)
+    x = np.arange(-40.0, 600.0, 0.25)
+    speed = 10.0
+    res = run_sample(model, x=x, rail_irregularity=np.zeros((4, x.size)), speed=speed)
+    assert res.status == RUN_OK, res.reason
+    ch = list(model.channels)
+    veh = model.vehicle
+    k = np.argmin(np.abs(res.position - 250.0))  # the whole vehicle on the ramp
+    s_front = res.position[k]
+
+    def phi(x_body):
+        return float(evaluate(line, np.array([s_front - (veh.x_wheelset[0] - x_body)]))["phi"][0])
+
+    for bogie, wheelsets in ((0, (1, 2)), (1, (3, 4))):
+        h = sum(res.histories[ch.index(f"H_ws{j}"), k] for j in wheelsets)
+        expected = G * (p.m_w * sum(np.sin(phi(veh.x_wheelset[j - 1])) for j in wheelsets)
+                        + (p.m_t + p.m_c / 2) * np.sin(phi(veh.x_bogie[bogie])))
+        # quasi-static at 10 m/s: the frames' roll rate (2.5e-3 rad/s) leaves < 0.3 % dynamic residue
+        assert h == pytest.approx(expected, rel=5e-3)

@@ -73,8 +73,9 @@ def _preload_lever(veh, X, a, b, arm, fz, fr, work, F):
     displaced or rolled on its springs carries its weight as if it were centred: the pair is a
     couple ``fz x (r_a - r_b)`` and the P-delta moment of the suspension is lost.  In a curve the
     car body's quasi-static offset on its secondary suspension (about 25 mm at 0.5 m/s^2) makes
-    that a quarter of the load transfer.  ``work[0:3]``, ``work[6:9]`` hold the displacements of
-    the two attachment points (as computed for the element).
+    that a quarter of the load transfer.  In a cant ramp the preload (along a's vertical) also has
+    a lateral component in b's rolled frame.  ``work[0:3]``, ``work[6:9]`` hold the displacements
+    of the two attachment points (as computed for the element).
     """
     ka = 5 * a
     kb = 5 * b
@@ -95,6 +96,9 @@ def _preload_lever(veh, X, a, b, arm, fz, fr, work, F):
     F[ka + 3] -= (rax - hx) * fz
     F[kb + 2] -= (rby + hy) * fz
     F[kb + 3] += (rbx + hx) * fz
+    # the preload acts along a's vertical, which b's frame (rolled by dphi against a's in a cant
+    # ramp) sees tilted: a lateral component -fz dphi on b (weight times dphi: first order)
+    F[kb] -= fz * fr[b, FR_DPHI]
 
 
 @njit(refcount=False)
