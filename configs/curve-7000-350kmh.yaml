@@ -1,8 +1,12 @@
 # High-speed curve: R = 7000 m with 175 mm cant at 350 km/h (values typical of Chinese 350 km/h
-# lines; the unbalanced lateral acceleration is 0.21 m/s^2, a cant deficiency of 31 mm), 600 m
+# lines; the unbalanced lateral acceleration is 0.20 m/s^2, a cant deficiency of 30 mm), 600 m
 # transitions (cant rate 28 mm/s; an assumed length).  The paper's vehicle, slab track, spectrum
 # and limits: the same study as paper-350kmh.yaml with the evaluation window (1000 m) inside the
 # circular curve, after a 700 m lead-in over the entry transition.
+# Caution: with this wheel-rail pair (S1002CN on CHN60, 1353 mm back-to-back, equivalent conicity
+# about 0.015) the quasi-static curving offset (about -4.2 mm) sits where the single contact point
+# jumps across the tread (-4.3 mm); the contact chatters and the raw-signal extremes of H and
+# dP/P are dominated by it (docs/curved-track.md, "Known limitation") until two-point contact lands.
 name: curve-7000-350kmh
 description: R = 7000 m, 175 mm cant, 600 m transitions, 350 km/h, PDEM (Sobol), window in the circular curve
 line:

@@ -90,13 +90,13 @@ def test_balance_speed_no_lateral_acceleration_no_load_transfer():
         # their curving offset (about -2.6 mm: a bogie with stiff primary yaw does not steer
         # radially) moving the contact points outwards under the vehicle's weight -- both in the
         # roll balance below (which holds at this speed as well); measured up to 1.15 %, while at
-        # 350 km/h without cant the same curve transfers about 15 %.
+        # 350 km/h without cant the same curve transfers about 21 % of P.
         assert abs(pl - pr) < 0.015 * pl
 
 
 @pytest.mark.parametrize("speed, cant", [(350 / 3.6, 0.0), (60.0, 0.03), (balance_speed(RADIUS, 0.06), 0.06),
                                          (40.0, 0.06)],
-                         ids=["deficiency-0.47", "deficiency-0.02", "balance", "excess-0.31"])
+                         ids=["deficiency-0.47", "excess-0.016", "balance", "excess-0.31"])
 def test_steady_curve_equilibrium_forces_and_roll_moment(speed, cant):
     p = VehicleParams()
     model, res, line, zone = _run(speed, RADIUS, cant, states=True)
