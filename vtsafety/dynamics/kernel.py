@@ -8,8 +8,10 @@ Per step (Zhai's explicit two-step method, psi = phi = 1/2, start-up step psi = 
        X_{n+1} = X_n + V_n dt + (1/2 + psi) A_n dt^2 - psi A_{n-1} dt^2
        V_{n+1} = V_n + (1 + phi) A_n dt - phi A_{n-1} dt
 
-2. rail head states at the eight wheels (elastic + irregularity), contact forces of the four
-   wheelsets (track frame), suspension and gyroscopic forces → vehicle accelerations A_{n+1};
+2. on a curved line, the track frames of the seven bodies at their positions on the line
+   (vtsafety.dynamics.curve; docs/curved-track.md); rail head states at the eight wheels (elastic
+   + irregularity), contact forces of the four wheelsets (track frame), suspension, gyroscopic and
+   (curve) pseudo-forces → vehicle accelerations A_{n+1};
 3. rail loads → rail accelerations, fastener forces → slab/base (Newmark-beta) (flexible track);
 4. status checks; the evaluation filter (the limit set's processing, or none) on the recorded
    signals, the safety indices and their extremes over the evaluation window at the step rate;

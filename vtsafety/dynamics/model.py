@@ -265,7 +265,7 @@ def _kernel_params(model: CoupledModel, x: np.ndarray, speed: float) -> K.Kernel
     )
 
 
-#: sliding-mean length of the track shift force SY [m] (EN 14363 5.5.2: 2 m)
+#: sliding-mean length of the track shift force SY [m] (EN 14363's 2 m sliding mean)
 TRACK_SHIFT_WINDOW = 2.0
 
 
@@ -507,8 +507,8 @@ def run_sample(model: CoupledModel, *, x: np.ndarray, rail_irregularity: np.ndar
         return fail(RUN_INPUT, f"irregularity covers up to {x[-1]:.1f} m, the run needs "
                     f"{position[-1] + 2 * kp.irr_dx:.1f} m (or holds non-finite values)")
     if model.line.curved:
-        veh_ = model.vehicle
-        behind = np.linspace(kp.s_start - float(veh_.x_wheelset[0] - veh_.x_wheelset[-1]) - 1.0, kp.s_start, 64)
+        length = float(model.vehicle.x_wheelset[0] - model.vehicle.x_wheelset[-1])
+        behind = np.linspace(kp.s_start - length - 1.0, kp.s_start, 64)
         at = evaluate_line(model.line, behind)
         if np.any(at["kappa"] != 0.0) or np.any(at["phi"] != 0.0):
             raise ValueError(f"the line must be tangent and level where the vehicle starts "

@@ -174,6 +174,13 @@ def vehicle_forces(veh, X, V, u_yd, speed, F, udot_yd, work, fr, curved):
     Gyroscopic terms (eq. 18, written for this frame): with total spin Omega = V/r0 + beta_dot,
     roll gets ``+I_wy Omega psi_dot`` and yaw ``-I_wy Omega phi_dot``.  Anti-roll bar (eq. 20):
     ``M = K_rx (phi_c - phi_t)`` acting −M on the car body and +M on the bogie.
+
+    On a curved line (docs/curved-track.md) every element sees its lower body through the frame
+    offsets of :func:`_point_motion_line`, the preloads act along the displaced attachment
+    points (:func:`_preload_lever`), each body carries the pseudo-forces of its moving frame
+    (``m FR_QY`` laterally plus ``m z_cg FR_ALX`` for the frame's roll about the rail-level
+    pivot, ``m FR_AZ`` vertically, ``-I_x FR_ALX`` and ``-I_z FR_ALZ``), and the gyroscopic
+    terms use the absolute yaw and roll rates (frame rates added).
     """
     for i in range(F.shape[0]):
         F[i] = veh.gravity[i]
