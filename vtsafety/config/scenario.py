@@ -526,7 +526,7 @@ class Line(Section):
                      "(rounded ramp ends); an ideal kink would roll and yaw every body impulsively [m]"))
 
     @model_validator(mode="after")
-    def _one_form(self):
+    def _consistent(self):
         if self.curve is not None and self.segments:
             raise ValueError("give either segments or the curve shorthand, not both")
         start, segs = self.elements()
