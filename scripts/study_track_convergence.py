@@ -74,6 +74,7 @@ def run_variant(seed: int, v: dict) -> dict:
     from vtsafety import dynamics
     from vtsafety.config import scenario_from_text
     from vtsafety.samples import create_deterministic_set
+    from vtsafety.dynamics.layout import track_run_length
     from vtsafety.study import irregularity_grid, track_params
     from vtsafety.track import build_track, stable_time_step
 
@@ -84,7 +85,9 @@ def run_variant(seed: int, v: dict) -> dict:
     data["track"].update(window_length=v["window_length"], window_step=v["window_step"])
     scenario = scenario_from_text(yaml.safe_dump(data))
     tp = track_params(scenario)._replace(rail_modes_per_support=v["modes_per_support"])
-    tm = build_track(tp._replace(run_length=scenario.run_length() + 5.0, vehicle_length=study.vehicle_length(scenario)))
+    sol = scenario.solver
+    tm = build_track(tp._replace(run_length=track_run_length(sol.lead_in, sol.evaluation_length),
+                                 vehicle_length=study.vehicle_length(scenario)))
     solver = study.solver_params(scenario)
     if "dt_fraction" in v:
         solver = solver._replace(dt=v["dt_fraction"] * stable_time_step(tm))

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import math
 import os
 import time
 import traceback
@@ -40,6 +39,7 @@ from vtsafety.indices import CURVE_CHANNELS, CURVE_INDICES
 from vtsafety.errors import ConfigError, StoreError
 from vtsafety.io import hdf5 as h5io
 from vtsafety.samples import VARIABLES, SampleSet, read_samples
+from vtsafety.study import output_positions
 
 #: Root attribute ``extremes`` of histories.h5: how ``extreme_max``/``extreme_min`` were taken
 #: (files without it come from an older vts that took them from the stored samples).
@@ -73,13 +73,6 @@ class ChannelSpec:
     descriptions: tuple[str, ...]
     # per-sample scalars the runner returns as a 6th item of ``run``: (name, units, description)
     scalars: tuple[tuple[str, str, str], ...] = ()
-
-
-def output_positions(scenario: Scenario) -> np.ndarray:
-    """Running distances of the stored outputs over the evaluation window [m]."""
-    sol = scenario.solver
-    n = int(math.floor(sol.evaluation_length / sol.output_spacing + 1e-9)) + 1
-    return sol.lead_in + sol.output_spacing * np.arange(n)
 
 
 SPERLING_SCALARS = (
@@ -171,12 +164,6 @@ class VehicleTrackRunner:
         if result.status != dynamics.RUN_OK:
             return result.status, result.reason or f"status {result.status}", None, None, None
         index = [model.channels.index(c) for c in channels]
-        positions = output_positions(samples.scenario)
-        if result.position.shape != positions.shape or not np.allclose(result.position, positions, rtol=0, atol=1e-6):
-            raise RuntimeError(
-                f"model output positions {result.position[0]:.3f}..{result.position[-1]:.3f} m do not match "
-                f"the evaluation window {positions[0]:.3f}..{positions[-1]:.3f} m"
-            )
         scalars = {"sperling_vertical": result.sperling_vertical, "sperling_lateral": result.sperling_lateral}
         return STATUS_OK, "", result.histories[index], result.extreme_max[index], result.extreme_min[index], scalars
 

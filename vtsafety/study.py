@@ -7,8 +7,6 @@ already SI here (the scenario converted units at load time).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from vtsafety.config import Scenario
@@ -16,23 +14,33 @@ from vtsafety.config import Scenario
 
 def vehicle_length(scenario: Scenario) -> float:
     """Distance from the leading to the trailing wheelset, 2 (L_c + L_t) [m]."""
-    g = scenario.vehicle.geometry
-    return 2.0 * (g.half_bogie_distance + g.half_wheelbase)
+    from vtsafety.vehicle.params import vehicle_length as length
+
+    return length(vehicle_params(scenario))
+
+
+def run_layout(scenario: Scenario):
+    """The run layout the scenario plans (:func:`vtsafety.dynamics.layout.planned_layout`): the
+    leading wheelset starts at running distance 0, the outputs fall on
+    ``lead_in + k * output_spacing``."""
+    from vtsafety.dynamics.layout import planned_layout
+
+    sol = scenario.solver
+    return planned_layout(vehicle_length(scenario), scenario.irregularity.spacing, sol.lead_in,
+                          sol.evaluation_length, sol.output_spacing)
 
 
 def irregularity_grid(scenario: Scenario) -> np.ndarray:
-    """Running-distance grid of the irregularity samples [m].
+    """Running-distance grid of the irregularity samples [m], from the whole vehicle on the grid
+    at the start to a margin beyond the run (:func:`vtsafety.dynamics.layout.planned_grid`)."""
+    from vtsafety.dynamics.layout import planned_grid
 
-    The coupled model starts the leading wheelset one vehicle length plus two grid intervals after
-    the grid's first node; the grid starts there, so the leading wheelset starts at running
-    distance 0 and the outputs fall exactly on ``lead_in + k * output_spacing``.  It ends a
-    margin beyond the run.
-    """
-    spacing = scenario.irregularity.spacing
-    start = -vehicle_length(scenario) - 2.0 * spacing
-    stop = scenario.run_length() + 5.0
-    n = int(math.ceil((stop - start) / spacing)) + 1
-    return start + spacing * np.arange(n)
+    return planned_grid(run_layout(scenario))
+
+
+def output_positions(scenario: Scenario) -> np.ndarray:
+    """Running distances of the stored outputs over the evaluation window [m]."""
+    return run_layout(scenario).positions()
 
 
 def vehicle_params(scenario: Scenario):
@@ -82,7 +90,7 @@ def track_params(scenario: Scenario):
         base_density=t.base.density, base_poisson=t.base.poisson_ratio,
         subgrade_vertical_modulus=t.subgrade.vertical_stiffness, subgrade_vertical_damping=t.subgrade.vertical_damping,
         subgrade_lateral_modulus=t.subgrade.lateral_stiffness, subgrade_lateral_damping=t.subgrade.lateral_damping,
-        run_length=scenario.run_length(), vehicle_length=vehicle_length(scenario), end_margin=t.end_margin,
+        end_margin=t.end_margin,  # run_length and vehicle_length: set by the coupled model from its layout
         n_rail_modes=t.rail_modes if isinstance(t.rail_modes, int) else 0, n_slab_modes=t.slab_modes,
         rail_modes_per_support=CONVERGED_MODES_PER_SUPPORT if t.rail_modes == "converged" else 0.0,
         window_length=t.window_length, window_step=t.window_step,
@@ -150,5 +158,6 @@ def build_model(scenario: Scenario):
     )
 
 
-__all__ = ["build_model", "contact_model", "irregularity_grid", "line_model", "solver_params", "track_params",
+__all__ = ["build_model", "contact_model", "irregularity_grid", "line_model", "output_positions", "run_layout",
+           "solver_params", "track_params",
            "vehicle_length", "vehicle_params"]

@@ -10,10 +10,11 @@ import numpy as np
 from vtsafety.dynamics import kernel as K
 from vtsafety.dynamics.conical import ConicalContact
 from vtsafety.dynamics.indices import channel_table, sperling_index
+from vtsafety.dynamics.layout import RunLayout, grid_layout, track_run_length
 from vtsafety.line import LineModel, tangent_line
 from vtsafety.line import evaluate as evaluate_line
 from vtsafety.line.kernels import N_FRAME
-from vtsafety.vehicle.params import N_DOF, VehicleModel, VehicleParams, build_vehicle
+from vtsafety.vehicle.params import N_DOF, VehicleModel, VehicleParams, build_vehicle, vehicle_length
 
 RUN_OK = K.RUN_OK
 RUN_NONFINITE = K.RUN_NONFINITE
@@ -182,7 +183,7 @@ def build_model(vehicle: VehicleParams | None = None, track=None, contact=None,
 
         diag_cols = (PC.DIAG_P, PC.DIAG_Q, PC.DIAG_INCONTACT)
         cmc, cmp = ConicalContact(), contact
-    length = float(veh.x_wheelset[0] - veh.x_wheelset[-1])
+    length = vehicle_length(vehicle)
     if track is None:
         tkind = K.TRACK_KIND_RIGID
         track_model = _placeholder_track()
@@ -192,9 +193,8 @@ def build_model(vehicle: VehicleParams | None = None, track=None, contact=None,
         from vtsafety.track import build_track, stable_time_step
 
         tkind = K.TRACK_KIND_FLEXIBLE
-        # the segment must hold the whole run of this vehicle (the irregularity grid spacing
-        # adds at most a few metres of start offset; 5 m of slack)
-        track = track._replace(run_length=float(solver.lead_in + solver.evaluation_length + 5.0),
+        # the segment must hold the whole run of this vehicle (the run layout's slack included)
+        track = track._replace(run_length=track_run_length(solver.lead_in, solver.evaluation_length),
                                vehicle_length=length)
         track_model = build_track(track)
         dt_crit = stable_time_step(track_model, solver.psi, solver.phi)
@@ -238,25 +238,25 @@ def _placeholder_track():
     return _PLACEHOLDER[1]
 
 
+def run_layout(model: CoupledModel, x: np.ndarray) -> RunLayout:
+    """The layout of a run of ``model`` on the irregularity grid ``x``."""
+    sp = model.solver
+    return grid_layout(vehicle_length(model.vehicle_params), float(x[0]), float(x[1] - x[0]), sp.lead_in,
+                       sp.evaluation_length, sp.output_spacing)
+
+
 def _kernel_params(model: CoupledModel, x: np.ndarray, speed: float) -> K.KernelParams:
     sp = model.solver
-    veh = model.vehicle
-    length = float(veh.x_wheelset[0] - veh.x_wheelset[-1])
-    dx_irr = float(x[1] - x[0])
-    s_start = float(x[0]) + length + 2.0 * dx_irr
-    s_out0 = s_start + sp.lead_in
-    n_out = int(np.floor(sp.evaluation_length / sp.output_spacing + 1e-9)) + 1
-    s_end = s_out0 + (n_out - 1) * sp.output_spacing
-    n_steps = int(np.ceil((s_end - s_start) / (speed * sp.dt))) + 2
+    lay = run_layout(model, x)
     return K.KernelParams(
         dt=float(sp.dt), psi=float(sp.psi), phi=float(sp.phi), speed=float(speed),
-        s_start=s_start, s_out0=s_out0, dx_out=float(sp.output_spacing), n_out=n_out,
-        n_steps=n_steps, max_lift_time=float(sp.max_contact_loss_time),
-        y_limit=float(sp.lateral_limit), irr_x0=float(x[0]), irr_dx=dx_irr,
-        ramp_start=s_start, ramp_length=float(sp.ramp_length), contact_kind=int(model.contact_kind),
+        s_start=lay.s_start, s_out0=lay.s_out0, dx_out=lay.dx_out, n_out=lay.n_out,
+        n_steps=lay.n_steps(speed, sp.dt), max_lift_time=float(sp.max_contact_loss_time),
+        y_limit=float(sp.lateral_limit), irr_x0=lay.grid_start, irr_dx=lay.grid_spacing,
+        ramp_start=lay.s_start, ramp_length=float(sp.ramp_length), contact_kind=int(model.contact_kind),
         diag_p=int(model.diag_cols[0]), diag_q=int(model.diag_cols[1]),
         diag_inc=int(model.diag_cols[2]), n_floor=int(model.floor.shape[0]),
-        track_kind=int(model.track_kind), track_shift=float(model.track_model.x_start - s_start),
+        track_kind=int(model.track_kind), track_shift=float(model.track_model.x_start - lay.s_start),
         n_window=_window_steps(model.evaluation.sliding_window, speed, float(sp.dt)),
         acc_mask=_point_mask(model.evaluation.carbody_points, int(model.floor.shape[0])),
         curved=bool(model.line.curved), rail_spacing=float(model.line.rail_spacing),
@@ -494,7 +494,8 @@ def run_sample(model: CoupledModel, *, x: np.ndarray, rail_irregularity: np.ndar
     if not speed > 0:
         raise ValueError("speed must be > 0")
     kp = _kernel_params(model, x, speed)
-    position = kp.s_out0 + kp.dx_out * np.arange(kp.n_out)
+    layout = run_layout(model, x)
+    position = layout.positions()
     hist = np.full((n_ch, kp.n_out), np.nan)
     states = np.full((N_DOF, kp.n_out if record_states else 0), np.nan)
 
@@ -503,11 +504,11 @@ def run_sample(model: CoupledModel, *, x: np.ndarray, rail_irregularity: np.ndar
                          float("nan"), float("nan"), time.perf_counter() - t0, p_static,
                          states if record_states else None, float("nan"))
 
-    if position[-1] + 2 * kp.irr_dx > x[-1] or not np.all(np.isfinite(irr)):
+    if layout.grid_needed_to > x[-1] or not np.all(np.isfinite(irr)):
         return fail(RUN_INPUT, f"irregularity covers up to {x[-1]:.1f} m, the run needs "
-                    f"{position[-1] + 2 * kp.irr_dx:.1f} m (or holds non-finite values)")
+                    f"{layout.grid_needed_to:.1f} m (or holds non-finite values)")
     if model.line.curved:
-        length = float(model.vehicle.x_wheelset[0] - model.vehicle.x_wheelset[-1])
+        length = vehicle_length(model.vehicle_params)
         behind = np.linspace(kp.s_start - length - 1.0, kp.s_start, 64)
         at = evaluate_line(model.line, behind)
         if np.any(at["kappa"] != 0.0) or np.any(at["phi"] != 0.0):

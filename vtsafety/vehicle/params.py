@@ -177,6 +177,11 @@ class VehicleModel(NamedTuple):
     I_wy: float
 
 
+def vehicle_length(p: VehicleParams) -> float:
+    """Distance from the leading to the trailing wheelset, 2 (L_c + L_t) [m]."""
+    return 2.0 * (p.L_c + p.L_t)
+
+
 def build_vehicle(p: VehicleParams | None = None) -> VehicleModel:
     """Compile :class:`VehicleParams` into the element tables of :class:`VehicleModel`.
 
