@@ -15,7 +15,8 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "vtsafety"
-CORE = ("vehicle", "track", "contact", "irregularity", "line", "dynamics", "pdem")
+CORE = ("vehicle", "track", "contact", "irregularity", "line", "dynamics", "pdem",
+        "integrators.py", "indices.py", "errors.py", "_jit.py")
 UPPER = ("vtsafety.config", "vtsafety.io", "vtsafety.cli", "vtsafety.report", "vtsafety.simulate",
          "vtsafety.study", "vtsafety.samples", "vtsafety.run", "vtsafety.api")
 FILE_LAYERS = {"pdem/store.py"}
@@ -35,7 +36,8 @@ def _imports(path: Path) -> list[tuple[int, str]]:
 @pytest.mark.parametrize("package", CORE)
 def test_the_core_never_imports_the_layers_above_it(package):
     bad = []
-    for path in sorted((PACKAGE / package).rglob("*.py")):
+    root = PACKAGE / package
+    for path in [root] if root.is_file() else sorted(root.rglob("*.py")):
         rel = str(path.relative_to(PACKAGE))
         if rel in FILE_LAYERS:
             continue

@@ -34,8 +34,8 @@ from typing import Callable, Iterable, Sequence
 import h5py
 import numpy as np
 
-from vtsafety.config import INDEX_NAMES, LIMIT_KINDS, Scenario
-from vtsafety.indices import CURVE_CHANNELS, CURVE_INDICES
+from vtsafety.config import Scenario
+from vtsafety.indices import CURVE_CHANNELS, INDICES, LIMIT_KINDS
 from vtsafety.errors import ConfigError, StoreError
 from vtsafety.io import hdf5 as h5io
 from vtsafety.samples import VARIABLES, SampleSet, read_samples
@@ -103,7 +103,7 @@ class VehicleTrackRunner:
         descriptions = dict(zip(all_names, all_desc))
         names = all_names
         if scenario.output.channels == "indices" and not self.all_channels:
-            names = tuple(n for n in INDEX_NAMES + CURVE_INDICES + CURVE_CHANNELS if n in all_names)
+            names = tuple(n for n in tuple(ix.name for ix in INDICES) + CURVE_CHANNELS if n in all_names)
         return ChannelSpec(
             names=names,
             units=tuple(units[n] for n in names),

@@ -26,7 +26,7 @@ from pydantic import (
 )
 
 from vtsafety.config.units import SI_UNIT, to_si
-from vtsafety.indices import PAPER_INDICES
+from vtsafety.indices import LIMIT_KINDS, PAPER_INDICES, PRUDHOMME, line_indices
 
 
 def _quantity(dimension: str):
@@ -643,7 +643,7 @@ LIMIT_SETS: dict[str, dict[str, float | str]] = {
     "code": {
         "load_reduction": 0.6,
         "derailment": 0.8,
-        "wheelset_lateral_force": "10kN+P0/3",
+        "wheelset_lateral_force": PRUDHOMME,
         "carbody_acc_vertical": 2.5,
         "carbody_acc_lateral": 2.5,
     },
@@ -889,26 +889,16 @@ class Scenario(Section):
         return out
 
     def limits(self) -> dict[str, float]:
-        """Resolved limits of the seven index channels (SI), from the named set plus overrides."""
+        """Resolved limits of the line's safety indices (SI; vtsafety.indices), from the named set
+        plus overrides; an index without a value in either takes the 10 kN + P0/3 rule."""
         base = dict(LIMIT_SETS[self.evaluation.limit_set])
         for key, value in self.evaluation.limits.model_dump().items():
             if value is not None:
                 base[key] = value
-        h = base["wheelset_lateral_force"]
-        if isinstance(h, str):  # '10kN+P0/3' with P0 the static axle load
-            h = 10e3 + self.static_axle_load() / 3.0
-        out = {
-            "load_reduction_left": float(base["load_reduction"]),
-            "load_reduction_right": float(base["load_reduction"]),
-            "derailment_left": float(base["derailment"]),
-            "derailment_right": float(base["derailment"]),
-            "wheelset_lateral_force": float(h),
-            "carbody_acc_vertical": float(base["carbody_acc_vertical"]),
-            "carbody_acc_lateral": float(base["carbody_acc_lateral"]),
-        }
-        if self.is_curved():
-            sy = self.evaluation.limits.track_shift_force
-            out["track_shift_force"] = float(sy) if sy is not None else 10e3 + self.static_axle_load() / 3.0
+        out = {}
+        for ix in line_indices(self.is_curved()):
+            value = base.get(ix.limit, PRUDHOMME)
+            out[ix.name] = 10e3 + self.static_axle_load() / 3.0 if value == PRUDHOMME else float(value)
         return out
 
     def is_curved(self) -> bool:
@@ -924,16 +914,5 @@ class Scenario(Section):
         """Total running distance of one sample: lead-in + evaluation [m]."""
         return self.solver.lead_in + self.solver.evaluation_length
 
-
-LIMIT_KINDS = {
-    "load_reduction_left": "upper",
-    "load_reduction_right": "upper",
-    "derailment_left": "upper",
-    "derailment_right": "upper",
-    "wheelset_lateral_force": "absolute",
-    "carbody_acc_vertical": "absolute",
-    "carbody_acc_lateral": "absolute",
-    "track_shift_force": "absolute",
-}
 
 __all__ = ["Scenario", "INDEX_NAMES", "LIMIT_SETS", "LIMIT_KINDS"]

@@ -28,11 +28,55 @@ from __future__ import annotations
 
 import numpy as np
 
-from vtsafety.indices import PAPER_INDICES
+from vtsafety.indices import BY_NAME, PAPER_INDICES, line_indices
 
 AGGREGATES = PAPER_INDICES
 
-_WHEELS = [f"w{j}{side}" for j in range(1, 5) for side in ("L", "R")]
+N_WHEELSET = 4
+_WHEELS = [f"w{j}{side}" for j in range(1, N_WHEELSET + 1) for side in ("L", "R")]
+
+# The per-wheel and per-wheelset blocks at the head of the channel vector: (key, name prefix,
+# names, units, description of one channel).  The kernel's offsets below are derived from it.
+_BLOCKS = (
+    ("P", "P_", _WHEELS, "N", "Wheel load of wheel {}: vertical force of the rail on the wheel"),
+    ("Q", "Q_", _WHEELS, "N", "Lateral force of the rail on wheel {} (track frame, positive to the left)"),
+    ("DPP", "dPP_", _WHEELS, "1", "Wheel load reduction rate (P_bar - P)/P_bar of wheel {}"),
+    ("QP", "QP_", _WHEELS, "1", "Derailment coefficient Q/P of wheel {} (signed)"),
+    ("H", "H_", [f"ws{j}" for j in range(1, N_WHEELSET + 1)], "N", "Lateral force of wheelset {}: Q_L + Q_R"),
+    ("YW", "y_", [f"ws{j}" for j in range(1, N_WHEELSET + 1)], "m",
+     "Lateral displacement of wheelset {} relative to the track centre line"),
+)
+_offsets = {}
+_at = 0
+for _key, _prefix, _members, _u, _d in _BLOCKS:
+    _offsets[_key] = _at
+    _at += len(_members)
+#: channel offsets of the blocks, then two per floor point (vertical, lateral acceleration), then
+#: the paper's aggregates (AGG_* relative to their first), then on a curved line the curve block
+CH_P, CH_Q, CH_DPP, CH_QP, CH_H, CH_YW = (_offsets[k] for k in ("P", "Q", "DPP", "QP", "H", "YW"))
+CH_ACC = _at
+N_AGG = len(AGGREGATES)
+AGG_LRL, AGG_LRR, AGG_DL, AGG_DR, AGG_H, AGG_AZ, AGG_AY = (AGGREGATES.index(n) for n in (
+    "load_reduction_left", "load_reduction_right", "derailment_left", "derailment_right", "wheelset_lateral_force",
+    "carbody_acc_vertical", "carbody_acc_lateral"))
+
+#: the curve block after the aggregates: (name, units, description)
+CURVE_BLOCK = (
+    ("curvature", "1/m", "Design curvature of the line at the car-body centre (positive: curve to the left)"),
+    ("cant", "m", "Design cant at the car-body centre (positive: the outer rail of the curve high)"),
+    ("unbalanced_acceleration", "m/s^2", "Unbalanced lateral acceleration in the track plane at the car-body "
+     "centre, V^2/R cos(phi) - g sin(phi) (positive outwards: cant deficiency)"),
+    *((f"SY_ws{j}", "N", f"Track shift force of wheelset {j}: its lateral force H, trailing 2 m sliding mean")
+      for j in range(1, N_WHEELSET + 1)),
+    *((ix.name, ix.units, ix.description) for ix in line_indices(True) if ix.curved_only),
+)
+_curve_names = [c[0] for c in CURVE_BLOCK]
+CC_KAPPA = _curve_names.index("curvature")
+CC_CANT = _curve_names.index("cant")
+CC_AQ = _curve_names.index("unbalanced_acceleration")
+CC_SY = _curve_names.index("SY_ws1")
+CC_SYMAX = _curve_names.index("track_shift_force")
+N_CURVE_CH = len(CURVE_BLOCK)
 
 
 def channel_table(n_floor: int, curved: bool = False) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
@@ -45,38 +89,18 @@ def channel_table(n_floor: int, curved: bool = False) -> tuple[tuple[str, ...], 
         units.append(u)
         desc.append(d)
 
-    for w in _WHEELS:
-        add(f"P_{w}", "N", f"Wheel load of wheel {w}: vertical force of the rail on the wheel")
-    for w in _WHEELS:
-        add(f"Q_{w}", "N", f"Lateral force of the rail on wheel {w} (track frame, positive to the left)")
-    for w in _WHEELS:
-        add(f"dPP_{w}", "1", f"Wheel load reduction rate (P_bar - P)/P_bar of wheel {w}")
-    for w in _WHEELS:
-        add(f"QP_{w}", "1", f"Derailment coefficient Q/P of wheel {w} (signed)")
-    for j in range(1, 5):
-        add(f"H_ws{j}", "N", f"Lateral force of wheelset {j}: Q_L + Q_R")
-    for j in range(1, 5):
-        add(f"y_ws{j}", "m", f"Lateral displacement of wheelset {j} relative to the track centre line")
+    for _key, prefix, members, u, d in _BLOCKS:
+        for m in members:
+            add(prefix + m, u, d.format(m))
     for k in range(n_floor):
         add(f"acc_z_fp{k}", "m/s^2", f"Car-body vertical acceleration at floor point {k}")
         add(f"acc_y_fp{k}", "m/s^2", f"Car-body lateral acceleration at floor point {k}")
-    add("load_reduction_left", "1", "Largest wheel load reduction rate of the left wheels")
-    add("load_reduction_right", "1", "Largest wheel load reduction rate of the right wheels")
-    add("derailment_left", "1", "Largest derailment coefficient |Q|/P of the left wheels")
-    add("derailment_right", "1", "Largest derailment coefficient |Q|/P of the right wheels")
-    add("wheelset_lateral_force", "N", "Largest wheelset lateral force |H| of the four wheelsets")
-    add("carbody_acc_vertical", "m/s^2", "Car-body vertical acceleration at the evaluated floor point(s): the signed "
-        "value of largest magnitude (evaluation.carbody_points; paper: the reference point 0)")
-    add("carbody_acc_lateral", "m/s^2", "Car-body lateral acceleration at the evaluated floor point(s): the signed "
-        "value of largest magnitude (evaluation.carbody_points; paper: the reference point 0)")
+    for name in AGGREGATES:
+        ix = BY_NAME[name]
+        add(ix.name, ix.units, ix.description)
     if curved:
-        add("curvature", "1/m", "Design curvature of the line at the car-body centre (positive: curve to the left)")
-        add("cant", "m", "Design cant at the car-body centre (positive: the outer rail of the curve high)")
-        add("unbalanced_acceleration", "m/s^2", "Unbalanced lateral acceleration in the track plane at the car-body "
-            "centre, V^2/R cos(phi) - g sin(phi) (positive outwards: cant deficiency)")
-        for j in range(1, 5):
-            add(f"SY_ws{j}", "N", f"Track shift force of wheelset {j}: its lateral force H, trailing 2 m sliding mean")
-        add("track_shift_force", "N", "Largest track shift force |SY| (2 m sliding mean) of the four wheelsets")
+        for n, u, d in CURVE_BLOCK:
+            add(n, u, d)
     return tuple(names), tuple(units), tuple(desc)
 
 

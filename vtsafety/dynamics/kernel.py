@@ -3,7 +3,8 @@
 One call runs one sample from the static equilibrium to the end of the evaluation window.
 Per step (Zhai's explicit two-step method, psi = phi = 1/2, start-up step psi = phi = 0):
 
-1. predict vehicle (and rail modal) displacements and velocities at n+1 from A_n, A_{n-1}::
+1. predict vehicle (and rail modal) displacements and velocities at n+1 from A_n, A_{n-1}
+   (vtsafety.integrators)::
 
        X_{n+1} = X_n + V_n dt + (1/2 + psi) A_n dt^2 - psi A_{n-1} dt^2
        V_{n+1} = V_n + (1 + phi) A_n dt - phi A_{n-1} dt
@@ -34,7 +35,10 @@ from vtsafety.contact.kernel import wheelset_contact
 from vtsafety.dynamics.conical import N_DIAG as N_DIAG_CONICAL
 from vtsafety.dynamics.conical import conical_contact
 from vtsafety.dynamics.curve import vehicle_frames
+from vtsafety.dynamics.indices import (AGG_AY, AGG_AZ, AGG_DL, AGG_DR, AGG_H, AGG_LRL, AGG_LRR, CC_AQ, CC_CANT,
+                                       CC_KAPPA, CC_SY, CC_SYMAX, CH_ACC, CH_DPP, CH_H, CH_P, CH_Q, CH_QP, CH_YW, N_AGG)
 from vtsafety.dynamics.irregularity import irregularity_at
+from vtsafety.integrators import zhai_coefficients, zhai_displacement, zhai_velocity
 from vtsafety.line.kernels import FR_ALX, FR_ALZ, FR_AZ, FR_KAPPA, FR_PHI, FR_QY, FR_WZ, N_FRAME
 from vtsafety.track.kernels import (
     TRACK_NONFINITE,
@@ -66,23 +70,7 @@ SIG_P = 0
 SIG_Q = 8
 SIG_ACC = 16
 
-# channel layout (must match vtsafety.dynamics.indices.channel_table)
-CH_P = 0
-CH_Q = 8
-CH_DPP = 16
-CH_QP = 24
-CH_H = 32
-CH_YW = 36
-CH_ACC = 40  # then 2 per floor point (vertical, lateral), then the 7 aggregates
-N_AGG = 7
-# on a curved line, after the aggregates: curvature, cant, unbalanced lateral acceleration (car
-# body), the track shift force of each wheelset and its largest magnitude
-CC_KAPPA = 0
-CC_CANT = 1
-CC_AQ = 2
-CC_SY = 3
-CC_SYMAX = 7
-N_CURVE_CH = 8
+# channel layout: offsets derived from the channel table (vtsafety.dynamics.indices)
 
 
 class KernelParams(NamedTuple):
@@ -290,11 +278,11 @@ def _aggregates(kp, ch):
             dr = abs(ch[CH_QP + 2 * j + 1])
         if abs(ch[CH_H + j]) > hmax:
             hmax = abs(ch[CH_H + j])
-    ch[g] = lrl
-    ch[g + 1] = lrr
-    ch[g + 2] = dl
-    ch[g + 3] = dr
-    ch[g + 4] = hmax
+    ch[g + AGG_LRL] = lrl
+    ch[g + AGG_LRR] = lrr
+    ch[g + AGG_DL] = dl
+    ch[g + AGG_DR] = dr
+    ch[g + AGG_H] = hmax
     # car-body accelerations: the signed value of largest magnitude over the evaluated points
     mz = -1.0
     my = -1.0
@@ -304,10 +292,10 @@ def _aggregates(kp, ch):
             vy = ch[CH_ACC + 2 * p + 1]
             if abs(vz) > mz:
                 mz = abs(vz)
-                ch[g + 5] = vz
+                ch[g + AGG_AZ] = vz
             if abs(vy) > my:
                 my = abs(vy)
-                ch[g + 6] = vy
+                ch[g + AGG_AY] = vy
 
 
 @njit(refcount=False)
@@ -550,15 +538,16 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
         else:
             ps = kp.psi
             ph = kp.phi
+        c_a, c_ap, d_a, d_ap = zhai_coefficients(dt, ps, ph)
         for i in range(35):
             X_prev[i] = X[i]
-            X[i] += V[i] * dt + ((0.5 + ps) * A[i] - ps * A_prev[i]) * dt * dt
-            V[i] += ((1.0 + ph) * A[i] - ph * A_prev[i]) * dt
+            X[i] = zhai_displacement(X[i], V[i], A[i], A_prev[i], dt, c_a, c_ap)
+            V[i] = zhai_velocity(V[i], A[i], A_prev[i], d_a, d_ap)
             A_prev[i] = A[i]
         for d in range(u_yd.shape[0]):
-            du = ((1.0 + ph) * udot[d] - ph * udot_prev[d]) * dt
+            # the dampers' series deformation: first order, integrated like a velocity
+            u_yd[d] = zhai_velocity(u_yd[d], udot[d], udot_prev[d], d_a, d_ap)
             udot_prev[d] = udot[d]
-            u_yd[d] += du
         if flexible:
             track_predict(tm, tst, dt, ps, ph)
         s = kp.s_start + v * (n + 1) * dt

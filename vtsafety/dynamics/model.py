@@ -11,6 +11,7 @@ from vtsafety.dynamics import kernel as K
 from vtsafety.dynamics.conical import ConicalContact
 from vtsafety.dynamics.indices import channel_table, sperling_index
 from vtsafety.dynamics.layout import RunLayout, grid_layout, track_run_length
+from vtsafety.integrators import ZHAI_PHI, ZHAI_PSI
 from vtsafety.line import LineModel, tangent_line
 from vtsafety.line import evaluate as evaluate_line
 from vtsafety.line.kernels import N_FRAME
@@ -65,8 +66,8 @@ class SolverParams(NamedTuple):
     output_spacing: float = 0.25  # Output spacing [m]
     max_contact_loss_time: float = 0.02  # Longest tolerated wheel lift [s]
     lateral_limit: float = 0.012  # Wheelset-to-track lateral offset counted as unstable [m]
-    psi: float = 0.5  # Zhai's integration parameter psi [-]
-    phi: float = 0.5  # Zhai's integration parameter phi [-]
+    psi: float = ZHAI_PSI  # Zhai's integration parameter psi [-] (vtsafety.integrators)
+    phi: float = ZHAI_PHI  # Zhai's integration parameter phi [-]
 
 
 class EvaluationParams(NamedTuple):

@@ -26,7 +26,7 @@ import h5py
 import numpy as np
 
 from vtsafety.errors import ConfigError, StoreError
-from vtsafety.indices import CURVE_INDICES, PAPER_INDICES
+from vtsafety.indices import INDICES, PAPER_INDICES
 from vtsafety.io.hdf5 import (
     add_dataset,
     add_dimension,
@@ -185,7 +185,7 @@ def read_histories_input(f: h5py.File, path: Path) -> HistoriesInput:
 
 def _select_indices(inp: HistoriesInput, indices: Sequence[str] | None) -> list[str]:
     if indices is None or len(indices) == 0:
-        chosen = [c for c in PAPER_INDICES + CURVE_INDICES if c in inp.channel]
+        chosen = [ix.name for ix in INDICES if ix.name in inp.channel]
         return chosen if chosen else list(inp.channel)
     unknown = [c for c in indices if c not in inp.channel]
     if unknown:

@@ -15,6 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from vtsafety.errors import ConfigError
+from vtsafety.indices import INDICES
 
 _DPI = 110
 
@@ -62,25 +63,18 @@ def _unit(units: str) -> str:
     return "" if units in ("", "1", "-") else f" [{pretty_units(units)}]"
 
 
-#: Physical names of the safety indices for axis labels (by channel-name prefix).
-QUANTITY = (
-    ("load_reduction", "wheel load reduction ΔP/P"),
-    ("derailment", "derailment coefficient Q/P"),
-    ("wheelset_lateral_force", "wheelset lateral force H"),
-    ("track_shift_force", "track shift force ΣY (2 m)"),
-    ("unbalanced_acceleration", "unbalanced lateral acceleration"),
-    ("carbody_acc_vertical", "car-body vertical acceleration"),
-    ("carbody_acc_lateral", "car-body lateral acceleration"),
-)
+#: Physical names for axis labels: the safety indices' own (vtsafety.indices), and the curve
+#: channel shown beside them.
+QUANTITY = {**{ix.name: ix.quantity for ix in INDICES}, "unbalanced_acceleration": "unbalanced lateral acceleration"}
 
 
 def quantity(name: str) -> str:
     """The physical name of index ``name`` (e.g. ``derailment_left`` -> ``derailment coefficient Q/P, left``)."""
-    for prefix, label in QUANTITY:
-        if name.startswith(prefix):
-            side = name[len(prefix):].strip("_")
-            return f"{label}, {side}" if side else label
-    return name.replace("_", " ")
+    label = QUANTITY.get(name)
+    if label is None:
+        return name.replace("_", " ")
+    side = name.rpartition("_")[2]
+    return f"{label}, {side}" if side in ("left", "right") else label
 
 
 def _legend(ax, **kw) -> None:

@@ -9,13 +9,12 @@ from typing import Sequence
 import numpy as np
 
 from vtsafety.errors import ConfigError, StoreError
+from vtsafety.indices import CURVE_CHANNELS, CURVE_INDICES, PAPER_INDICES
 from vtsafety.report.data import _strings
 
 #: Channels drawn when none are named: the safety indices the file holds (on a curved line also
 #: the unbalanced lateral acceleration and the track shift force).
-DEFAULT_CHANNELS = ("load_reduction_left", "load_reduction_right", "derailment_left", "derailment_right",
-                    "wheelset_lateral_force", "carbody_acc_vertical", "carbody_acc_lateral",
-                    "unbalanced_acceleration", "track_shift_force")
+DEFAULT_CHANNELS = PAPER_INDICES + CURVE_CHANNELS + CURVE_INDICES
 
 
 def plot_run(histories_path, output, *, point: int = 0, speed_kmh: float | None = None,

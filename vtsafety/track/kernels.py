@@ -13,6 +13,8 @@ import math
 import numpy as np
 
 from vtsafety._jit import njit
+from vtsafety.integrators import (newmark_coefficients, newmark_state, zhai_coefficients, zhai_displacement,
+                                  zhai_velocity)
 
 TRACK_OK = 0
 TRACK_LOAD_OUTSIDE = 1  # a wheel load lies outside the modelled segment (0, L)
@@ -65,17 +67,15 @@ def track_predict(track, st, dt, psi, phi):
         Zhai's parameters [-].
     """
     x, v, a, ap = st.rail_x, st.rail_v, st.rail_a, st.rail_a_prev
-    c1 = (0.5 + psi) * dt * dt
-    c2 = psi * dt * dt
-    c3 = (1.0 + phi) * dt
-    c4 = phi * dt
+    c_a, c_ap, d_a, d_ap = zhai_coefficients(dt, psi, phi)
     for f in range(3):
         for s in range(2):
             for k in range(track.n_modes):
                 an = a[f, s, k]
                 apk = ap[f, s, k]
-                x[f, s, k] += v[f, s, k] * dt + c1 * an - c2 * apk
-                v[f, s, k] += c3 * an - c4 * apk
+                vk = v[f, s, k]
+                x[f, s, k] = zhai_displacement(x[f, s, k], vk, an, apk, dt, c_a, c_ap)
+                v[f, s, k] = zhai_velocity(vk, an, apk, d_a, d_ap)
     return TRACK_OK
 
 
@@ -314,8 +314,7 @@ def _support_projection(track, st):
 @njit(refcount=False)
 def _newmark_cache(track, st, dt):
     """Inverse effective stiffness K + 4/dt^2 M + 2/dt C of every slab mode (average acceleration)."""
-    a0 = 4.0 / (dt * dt)
-    a1 = 2.0 / dt
+    a0, a1, _, _ = newmark_coefficients(dt)
     inv = st.newmark_inv
     for f in range(3):
         for r in range(track.n_slab_modes):
@@ -356,10 +355,7 @@ def _rail_side_load(track, rail_y, ux, uv, f, r):
 @njit(refcount=False)
 def _slab_newmark_field(track, st, dt, f):
     """:func:`_slab_newmark` for one field (a loop over the slab modes with no branch inside)."""
-    a0 = 4.0 / (dt * dt)
-    a1 = 2.0 / dt
-    a2 = 4.0 / dt
-    hdt = 0.5 * dt
+    a0, a1, a2, hdt = newmark_coefficients(dt)
     inv_a = 1.0 / track.spacing
     u, v, acc = st.slab_u, st.slab_v, st.slab_a
     ux, uv = st.support_x, st.support_v
@@ -382,10 +378,8 @@ def _slab_newmark_field(track, st, dt, f):
         rhs1 += c[f, 1, 0, r] * q0 + c[f, 1, 1, r] * q1
         n0 = inv[f, 0, 0, r] * rhs0 + inv[f, 0, 1, r] * rhs1
         n1 = inv[f, 1, 0, r] * rhs0 + inv[f, 1, 1, r] * rhs1
-        na0 = a0 * (n0 - u0) - a2 * v0 - w0
-        na1 = a0 * (n1 - u1) - a2 * v1 - w1
-        v[f, 0, r] = v0 + hdt * (w0 + na0)
-        v[f, 1, r] = v1 + hdt * (w1 + na1)
+        v[f, 0, r], na0 = newmark_state(n0, u0, v0, w0, a0, a2, hdt)
+        v[f, 1, r], na1 = newmark_state(n1, u1, v1, w1, a0, a2, hdt)
         u[f, 0, r] = n0
         u[f, 1, r] = n1
         acc[f, 0, r] = na0

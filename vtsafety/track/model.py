@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from vtsafety.errors import ConfigError
+from vtsafety.integrators import ZHAI_PHI, ZHAI_PSI, zhai_coefficients
 from vtsafety.track.params import SLAB_MODELS, TrackParams
 
 FIELD_LATERAL = 0
@@ -464,8 +465,8 @@ def new_track_state(track: TrackModel) -> TrackState:
 # Stability of the explicit step
 
 
-def zhai_spectral_radius(omega: float, damping: float, dt: float, psi: float = 0.5,
-                         phi: float = 0.5) -> float:
+def zhai_spectral_radius(omega: float, damping: float, dt: float, psi: float = ZHAI_PSI,
+                         phi: float = ZHAI_PHI) -> float:
     """Spectral radius of Zhai's two-step method on x'' = -omega^2 x - damping x'.
 
     State (X_n, V_n, A_{n-1}); A_n = -omega^2 X_n - damping V_n (DESIGN 2.4).
@@ -479,14 +480,16 @@ def _amplification(k: np.ndarray, c: np.ndarray, dt: float, psi: float, phi: flo
     # A_n = -K X_n - C V_n (mass-normalised)
     ax, av = -k, -c
     g = np.zeros((3 * n, 3 * n))
+    # the step of vtsafety.integrators as a linear map of (X_n, V_n, A_{n-1})
+    c_a, c_ap, d_a, d_ap = zhai_coefficients(dt, psi, phi)
     # X_{n+1}
-    g[:n, :n] = eye + (0.5 + psi) * dt * dt * ax
-    g[:n, n:2 * n] = dt * eye + (0.5 + psi) * dt * dt * av
-    g[:n, 2 * n:] = -psi * dt * dt * eye
+    g[:n, :n] = eye + c_a * ax
+    g[:n, n:2 * n] = dt * eye + c_a * av
+    g[:n, 2 * n:] = -c_ap * eye
     # V_{n+1}
-    g[n:2 * n, :n] = (1.0 + phi) * dt * ax
-    g[n:2 * n, n:2 * n] = eye + (1.0 + phi) * dt * av
-    g[n:2 * n, 2 * n:] = -phi * dt * eye
+    g[n:2 * n, :n] = d_a * ax
+    g[n:2 * n, n:2 * n] = eye + d_a * av
+    g[n:2 * n, 2 * n:] = -d_ap * eye
     # A_n becomes the previous acceleration
     g[2 * n:, :n] = ax
     g[2 * n:, n:2 * n] = av
@@ -542,7 +545,7 @@ def _class_matrices(track: TrackModel, cls: int) -> tuple[np.ndarray, np.ndarray
     return kmat, cmat
 
 
-def stable_time_step(track: TrackModel, psi: float = 0.5, phi: float = 0.5) -> float:
+def stable_time_step(track: TrackModel, psi: float = ZHAI_PSI, phi: float = ZHAI_PHI) -> float:
     """Largest time step [s] for which Zhai's explicit step is stable on the retained rail modes.
 
     Checks the support classes holding the highest modes (and the highest mode no support
