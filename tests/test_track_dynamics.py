@@ -23,7 +23,7 @@ from vtsafety.track import (
     track_static,
     track_update,
 )
-from vtsafety.track.kernels import _slab_consistent_acceleration, _slab_newmark
+from vtsafety.track.foundation import _slab_consistent_acceleration, _slab_newmark
 from vtsafety.track.model import _class_matrices
 
 EI = 2.059e11 * 3.217e-5

@@ -65,10 +65,11 @@ def vehicle_params(scenario: Scenario):
 
 def track_params(scenario: Scenario):
     """TrackParams of the scenario, or None for a rigid track."""
-    from vtsafety.track import CONVERGED_MODES_PER_SUPPORT, TrackParams
+    from vtsafety.track import CONVERGED_MODES_PER_SUPPORT, TRACK_MODELS, TrackParams
 
     t = scenario.track
-    if t.model == "rigid":
+    foundation = TRACK_MODELS[t.model]
+    if foundation is None:
         return None
     r, f = t.rail, t.fastener
     return TrackParams(
@@ -81,7 +82,7 @@ def track_params(scenario: Scenario):
         fastener_spacing=f.spacing, fastener_vertical_stiffness=f.vertical_stiffness,
         fastener_vertical_damping=f.vertical_damping, fastener_lateral_stiffness=f.lateral_stiffness,
         fastener_lateral_damping=f.lateral_damping,
-        slab_model="crts2" if t.model == "slab" else "rigid",
+        slab_model=foundation,
         slab_width=t.slab.width, slab_thickness=t.slab.thickness, slab_young=t.slab.youngs_modulus,
         slab_density=t.slab.density, slab_poisson=t.slab.poisson_ratio,
         mortar_vertical_modulus=t.mortar.vertical_stiffness, mortar_vertical_damping=t.mortar.vertical_damping,
@@ -109,9 +110,8 @@ def contact_model(scenario: Scenario):
         rail_cant=c.rail_cant, track_gauge=c.track_gauge, gauge_depth=c.gauge_measuring_depth,
         back_to_back=c.flange_back_distance, flange_back_position=c.flange_back_position,
         shear_centre_depth=scenario.track.rail.shear_centre_depth,
-        normal_model=cm.hertz.NORMAL_HERTZ if c.normal_model == "hertz" else cm.hertz.NORMAL_FIT,
-        creep_model=cm.creep.CREEP_KALKER if c.creep_model == "kalker_table" else cm.creep.CREEP_FIT,
-        geometry_mode=cm.GEOMETRY_TABLE if c.geometry == "table" else cm.GEOMETRY_ONLINE,
+        normal_model=cm.hertz.NORMAL_MODELS[c.normal_model], creep_model=cm.creep.CREEP_MODELS[c.creep_model],
+        geometry_mode=cm.GEOMETRY_MODES[c.geometry],
     )
     return build_contact_model(wheel=c.wheel_profile, rail=c.rail_profile, params=params)
 

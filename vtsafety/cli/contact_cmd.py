@@ -59,6 +59,7 @@ def contact(
     }
     if scenario is not None:
         from vtsafety.config import load_scenario
+        from vtsafety.contact import CREEP_MODELS, NORMAL_MODELS
 
         sc = load_scenario(scenario)
         c = sc.contact
@@ -66,8 +67,8 @@ def contact(
             wheel=c.wheel_profile, rail=c.rail_profile, gauge=c.track_gauge,
             gauge_depth=c.gauge_measuring_depth, back_to_back=c.flange_back_distance,
             cant=c.rail_cant, friction=c.friction, young_modulus=c.youngs_modulus,
-            poisson=c.poisson_ratio, normal_model=0 if c.normal_model == "hertz" else 1,
-            creep_model=0 if c.creep_model == "kalker_table" else 1,
+            poisson=c.poisson_ratio, normal_model=NORMAL_MODELS[c.normal_model],
+            creep_model=CREEP_MODELS[c.creep_model],
             r0=sc.vehicle.geometry.wheel_radius,
         )
         load = getattr(sc, "static_axle_load", None)

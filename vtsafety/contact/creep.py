@@ -47,7 +47,8 @@ from vtsafety._jit import njit
 
 CREEP_KALKER = 0
 CREEP_FIT = 1
-CREEP_MODELS = {"kalker": CREEP_KALKER, "fit": CREEP_FIT}
+#: the registered creep-coefficient laws, by the scenario's name (contact.creep_model)
+CREEP_MODELS = {"kalker_table": CREEP_KALKER, "kalker_fit": CREEP_FIT}
 
 KALKER_NU = (0.0, 0.25, 0.5)
 

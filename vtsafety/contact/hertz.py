@@ -37,7 +37,8 @@ from vtsafety._jit import njit
 
 NORMAL_HERTZ = 0
 NORMAL_FIT = 1
-NORMAL_MODELS = {"hertz": NORMAL_HERTZ, "fit": NORMAL_FIT}
+#: the registered normal-contact laws, by the scenario's name (contact.normal_model)
+NORMAL_MODELS = {"hertz": NORMAL_HERTZ, "hertz_fit": NORMAL_FIT}
 
 # out[] columns of hertz_* kernels
 H_FORCE = 0  # normal force P [N]

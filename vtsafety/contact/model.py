@@ -30,6 +30,7 @@ from vtsafety.errors import ConfigError
 
 GEOMETRY_ONLINE = 0
 GEOMETRY_TABLE = 1
+#: the contact-geometry paths, by the scenario's name (contact.geometry)
 GEOMETRY_MODES = {"online": GEOMETRY_ONLINE, "table": GEOMETRY_TABLE}
 
 

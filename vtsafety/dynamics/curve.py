@@ -6,6 +6,7 @@ import numpy as np
 
 from vtsafety._jit import njit
 from vtsafety.line.kernels import N_FRAME, N_LINE_OUT, body_frame
+from vtsafety.vehicle.params import N_WHEELSET
 
 N_BODY = 7
 
@@ -31,7 +32,7 @@ def vehicle_frames(veh, table, s_front, speed, rounding, lbuf, fr):
     for i in range(2):
         s_b = s_front - (x0 - veh.x_bogie[i])
         body_frame(table, s_car, s_b, veh.z_cg[1 + i], speed, rounding, lbuf[0], lbuf[1], lbuf[2], fr[1 + i])
-    for j in range(4):
+    for j in range(N_WHEELSET):
         i = j // 2
         s_b = s_front - (x0 - veh.x_bogie[i])
         s_w = s_front - (x0 - veh.x_wheelset[j])

@@ -50,6 +50,7 @@ from vtsafety.track.kernels import (
     track_update,
 )
 from vtsafety.vehicle.forces import vehicle_forces
+from vtsafety.vehicle.params import DOF_PER_BODY, DOF_WS, N_DOF, N_WHEEL, N_WHEELSET
 
 RUN_OK = 0
 RUN_NONFINITE = 1
@@ -130,8 +131,8 @@ def forces_with_rails(veh, kp, cmc, cmp, X, V, u_yd, rails, A, udot, F, work, ws
     """
     vehicle_forces(veh, X, V, u_yd, kp.speed, F, udot, work, fr, kp.curved)
     worst = 0
-    for j in range(4):
-        b = 5 * (3 + j)
+    for j in range(N_WHEELSET):
+        b = DOF_WS + DOF_PER_BODY * j
         ws[0] = X[b]
         ws[1] = X[b + 1]
         ws[2] = X[b + 2]
@@ -158,7 +159,7 @@ def forces_with_rails(veh, kp, cmc, cmp, X, V, u_yd, rails, A, udot, F, work, ws
 def rigid_rails(veh, kp, irr, s_front, rails, irr_buf):
     """Rail-head inputs of the four wheelsets on rigid track at leading-wheel position s_front."""
     v = kp.speed
-    for j in range(4):
+    for j in range(N_WHEELSET):
         xw = s_front - (veh.x_wheelset[0] - veh.x_wheelset[j])
         irregularity_at(irr, kp.irr_x0, kp.irr_dx, xw, kp.ramp_start, kp.ramp_length, irr_buf)
         # rows: left, right; irr rows: 0 left vert, 1 right vert, 2 left lat, 3 right lat
@@ -184,10 +185,10 @@ def track_rails(veh, kp, tm, tst, irr, s_front, shift, rails, irr_buf, el, x_loa
     rigid_rails(veh, kp, irr, s_front, rails, irr_buf)
     worst = TRACK_OK
     if kp.track_kind == TRACK_KIND_FLEXIBLE:
-        for j in range(4):
+        for j in range(N_WHEELSET):
             x_loads[j] = s_front + shift - (veh.x_wheelset[0] - veh.x_wheelset[j])
         worst = rails_at(tm, tst, x_loads, el)
-        for j in range(4):
+        for j in range(N_WHEELSET):
             for r in range(2):
                 for c in range(6):
                     rails[j, r, c] += el[j, r, c]
@@ -198,19 +199,19 @@ def track_rails(veh, kp, tm, tst, irr, s_front, shift, rails, irr_buf, el, x_loa
 def state_derivative(veh, kp, cmc, cmp, X, V, u_yd, rails, zdot, p_out):
     """First-order form for linearisation: zdot = [V, A, u_dot] (float64[70 + n_yd]), p_out[8] wheel loads."""
     n_yd = u_yd.shape[0]
-    A = np.zeros(35)
-    F = np.zeros(35)
+    A = np.zeros(N_DOF)
+    F = np.zeros(N_DOF)
     udot = np.zeros(n_yd)
-    loads = np.zeros((4, 2, 4))
-    diag = np.zeros((4, 2, N_DIAG))
+    loads = np.zeros((N_WHEELSET, 2, 4))
+    diag = np.zeros((N_WHEELSET, 2, N_DIAG))
     forces_with_rails(veh, kp, cmc, cmp, X, V, u_yd, rails, A, udot, F, np.zeros(16), np.zeros(9),
                       np.zeros(6), loads, diag, np.zeros((7, N_FRAME)))
-    for i in range(35):
+    for i in range(N_DOF):
         zdot[i] = V[i]
-        zdot[35 + i] = A[i]
+        zdot[N_DOF + i] = A[i]
     for d in range(n_yd):
         zdot[70 + d] = udot[d]
-    for j in range(4):
+    for j in range(N_WHEELSET):
         for w in range(2):
             p_out[2 * j + w] = diag[j, w, kp.diag_p]
 
@@ -234,7 +235,7 @@ def _channels(veh, kp, X, sigf, p_static, floor, irr_lat, ch):
     The aggregates are formed per output column after the interpolation (:func:`_aggregates`),
     so that they are exactly the maxima of the per-wheel outputs.
     """
-    for k in range(8):
+    for k in range(N_WHEEL):
         p = sigf[SIG_P + k]
         q = sigf[SIG_Q + k]
         ch[CH_P + k] = p
@@ -242,9 +243,9 @@ def _channels(veh, kp, X, sigf, p_static, floor, irr_lat, ch):
         ch[CH_DPP + k] = (p_static[k] - p) / p_static[k]
         pp = p if p > 1e-3 * p_static[k] else 1e-3 * p_static[k]
         ch[CH_QP + k] = q / pp
-    for j in range(4):
+    for j in range(N_WHEELSET):
         ch[CH_H + j] = sigf[SIG_Q + 2 * j] + sigf[SIG_Q + 2 * j + 1]
-        ch[CH_YW + j] = X[5 * (3 + j)] - irr_lat[j]
+        ch[CH_YW + j] = X[DOF_WS + DOF_PER_BODY * j] - irr_lat[j]
     ay = sigf[SIG_ACC]
     az = sigf[SIG_ACC + 1]
     aph = sigf[SIG_ACC + 2]
@@ -267,7 +268,7 @@ def _aggregates(kp, ch):
     dl = 0.0
     dr = 0.0
     hmax = 0.0
-    for j in range(4):
+    for j in range(N_WHEELSET):
         if ch[CH_DPP + 2 * j] > lrl:
             lrl = ch[CH_DPP + 2 * j]
         if ch[CH_DPP + 2 * j + 1] > lrr:
@@ -344,7 +345,7 @@ def _curve_channels(kp, fr, ring, sums, at, first, ch):
     ch[g + CC_KAPPA] = kappa
     ch[g + CC_CANT] = -sgn * kp.rail_spacing * np.sin(fr[0, FR_PHI])
     ch[g + CC_AQ] = -sgn * fr[0, FR_QY]
-    for j in range(4):
+    for j in range(N_WHEELSET):
         ch[g + CC_SY + j] = _ring_mean(ring, sums, j, at, first, ch[CH_H + j])
     _curve_aggregate(kp, ch)
 
@@ -354,7 +355,7 @@ def _curve_aggregate(kp, ch):
     """Largest track shift force magnitude over the wheelsets."""
     g = CH_ACC + 2 * kp.n_floor + N_AGG
     m = 0.0
-    for j in range(4):
+    for j in range(N_WHEELSET):
         if abs(ch[g + CC_SY + j]) > m:
             m = abs(ch[g + CC_SY + j])
     ch[g + CC_SYMAX] = m
@@ -438,14 +439,14 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
     n_ch = hist.shape[0]
     n_base = CH_ACC + 2 * kp.n_floor  # per-wheel and floor-point channels; aggregates follow
     n_diag = N_DIAG
-    F = np.zeros(35)
+    F = np.zeros(N_DOF)
     work = np.zeros(16)
     ws = np.zeros(9)
-    rails = np.zeros((4, 2, 6))
-    irr_buf = np.zeros((4, 2))
+    rails = np.zeros((N_WHEELSET, 2, 6))
+    irr_buf = np.zeros((N_WHEELSET, 2))
     out_ws = np.zeros(6)
-    loads = np.zeros((4, 2, 4))
-    diag = np.zeros((4, 2, n_diag))
+    loads = np.zeros((N_WHEELSET, 2, 4))
+    diag = np.zeros((N_WHEELSET, 2, n_diag))
     zf = np.zeros((N_SIG, sos.shape[0], 2))
     za = np.zeros((N_SIG, sos_acc.shape[0], 2))
     n_w = kp.n_window if kp.n_window > 1 else 1
@@ -462,15 +463,15 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
     ch_cur = np.zeros(n_ch)
     ch_eval = np.zeros(n_ch)
     row = np.zeros(n_ch)
-    irr_lat = np.zeros(4)
-    X_prev = np.zeros(35)
+    irr_lat = np.zeros(N_WHEELSET)
+    X_prev = np.zeros(N_DOF)
     fr = np.zeros((7, N_FRAME))
     lbuf = np.zeros((3, 6))
     n_sy = kp.n_shift if kp.n_shift > 1 else 1
     ring_ye = np.zeros((4, n_sy))
     ring_ys = np.zeros((4, n_sy))
-    sum_ye = np.zeros(4)
-    sum_ys = np.zeros(4)
+    sum_ye = np.zeros(N_WHEELSET)
+    sum_ys = np.zeros(N_WHEELSET)
     at_y = 0
     first_y = True
     n_ext0 = n_base + N_AGG  # curve channels (interpolated like the per-wheel ones) from here
@@ -487,8 +488,8 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
     # from it) to the first one at or beyond its end (where the loop ends)
     s_eval0 = kp.s_out0 - v * dt
 
-    el = np.zeros((4, 2, 6))
-    x_loads = np.zeros(4)
+    el = np.zeros((N_WHEELSET, 2, 6))
+    x_loads = np.zeros(N_WHEELSET)
     flexible = kp.track_kind == TRACK_KIND_FLEXIBLE
     # moving segment: transfer the track state forward by window_bays bays whenever the leading
     # wheelset has advanced that far past its start position on the segment
@@ -503,13 +504,13 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
                            loads, diag, fr)
     if flexible:
         track_start(tm, tst, x_loads, loads)
-    for i in range(35):
+    for i in range(N_DOF):
         A_prev[i] = A[i]
     for d in range(u_yd.shape[0]):
         udot_prev[d] = udot[d]
     # filter initial states: steady state for the initial signal values (the force filters have
     # unit gain at zero frequency, so the storage filter starts from the same values)
-    for j in range(4):
+    for j in range(N_WHEELSET):
         for w in range(2):
             k = 2 * j + w
             x0p = diag[j, w, kp.diag_p]
@@ -539,7 +540,7 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
             ps = kp.psi
             ph = kp.phi
         c_a, c_ap, d_a, d_ap = zhai_coefficients(dt, ps, ph)
-        for i in range(35):
+        for i in range(N_DOF):
             X_prev[i] = X[i]
             X[i] = zhai_displacement(X[i], V[i], A[i], A_prev[i], dt, c_a, c_ap)
             V[i] = zhai_velocity(V[i], A[i], A_prev[i], d_a, d_ap)
@@ -574,14 +575,14 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
             return
         # status checks
         tot = 0.0
-        for i in range(35):
+        for i in range(N_DOF):
             tot += A[i] + X[i]
         if not np.isfinite(tot):
             info[0] = RUN_NONFINITE
             return
-        for j in range(4):
+        for j in range(N_WHEELSET):
             irr_lat[j] = 0.5 * (rails[j, 0, 0] + rails[j, 1, 0])
-            if abs(X[5 * (3 + j)] - irr_lat[j]) > kp.y_limit:
+            if abs(X[DOF_WS + DOF_PER_BODY * j] - irr_lat[j]) > kp.y_limit:
                 info[0] = RUN_UNSTABLE
                 info[2] = j
                 return
@@ -598,7 +599,7 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
             info[0] = RUN_DERAILED
             return
         # evaluation signals, then the storage filter on top of them
-        for j in range(4):
+        for j in range(N_WHEELSET):
             for w in range(2):
                 k = 2 * j + w
                 sige[SIG_P + k] = _filter_step(sos, zf, SIG_P + k, diag[j, w, kp.diag_p])
@@ -652,7 +653,7 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
             for c in range(n_ch):
                 hist[c, k_out] = row[c]
             if states.shape[1] > 0:
-                for i in range(35):
+                for i in range(N_DOF):
                     states[i, k_out] = (1.0 - t) * X_prev[i] + t * X[i]
             k_out += 1
             info[3] = k_out

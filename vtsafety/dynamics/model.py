@@ -15,7 +15,8 @@ from vtsafety.integrators import ZHAI_PHI, ZHAI_PSI
 from vtsafety.line import LineModel, tangent_line
 from vtsafety.line import evaluate as evaluate_line
 from vtsafety.line.kernels import N_FRAME
-from vtsafety.vehicle.params import N_DOF, VehicleModel, VehicleParams, build_vehicle, vehicle_length
+from vtsafety.vehicle.params import (DOF_PER_BODY, DOF_WS, DPITCH, N_DOF, N_WHEEL, N_WHEELSET, VehicleModel,
+                                     VehicleParams, build_vehicle, vehicle_length)
 
 RUN_OK = K.RUN_OK
 RUN_NONFINITE = K.RUN_NONFINITE
@@ -296,7 +297,7 @@ def _residual(model, kp, rails, X, out, loads):
     u = np.zeros(n_yd)
     A = np.zeros(N_DOF)
     F = np.zeros(N_DOF)
-    diag = np.zeros((4, 2, K.N_DIAG))
+    diag = np.zeros((N_WHEELSET, 2, K.N_DIAG))
     K.forces_with_rails(model.vehicle, kp, model.contact_conical, model.contact_profile, X, V, u,
                         rails, A, np.zeros(n_yd), F, np.zeros(16), np.zeros(9), np.zeros(6),
                         loads, diag, np.zeros((7, N_FRAME)))
@@ -307,14 +308,14 @@ def _residual(model, kp, rails, X, out, loads):
 def _vehicle_equilibrium(model, kp0, rails, X, tol, max_iter):
     veh = model.vehicle
     weight = -float(np.sum(veh.gravity))
-    free = np.array([i for i in range(N_DOF) if not (i >= 15 and i % 5 == 3)])
-    loads = np.zeros((4, 2, 4))
+    free = np.array([i for i in range(N_DOF) if not (i >= DOF_WS and i % DOF_PER_BODY == DPITCH)])  # wheel spin free
+    loads = np.zeros((N_WHEELSET, 2, 4))
     R = np.zeros(N_DOF)
     diag = _residual(model, kp0, rails, X, R, loads)
     norm = np.max(np.abs(R[free]))
     h = 1e-8
     Rp = np.zeros(N_DOF)
-    lp = np.zeros((4, 2, 4))
+    lp = np.zeros((N_WHEELSET, 2, 4))
     for _ in range(max_iter):
         if norm < tol * weight:
             return X, diag, loads, True
@@ -373,10 +374,10 @@ def static_equilibrium(model: CoupledModel, kp: K.KernelParams, irr: np.ndarray,
     # coefficient, about right for any profile)
     g_hertz = 4.57e-8 * veh.r0**-0.149
     X[1::5] = -g_hertz * veh.static_wheel_load[0] ** (2.0 / 3.0)
-    rails = np.zeros((4, 2, 6))
-    irr_buf = np.zeros((4, 2))
-    el = np.zeros((4, 2, 6))
-    x_loads = np.zeros(4)
+    rails = np.zeros((N_WHEELSET, 2, 6))
+    irr_buf = np.zeros((N_WHEELSET, 2))
+    el = np.zeros((N_WHEELSET, 2, 6))
+    x_loads = np.zeros(N_WHEELSET)
     K.rigid_rails(veh, kp0, irr, kp.s_start, rails, irr_buf)
     X, diag, loads, ok = _vehicle_equilibrium(model, kp0, rails, X, tol, max_iter)
     if model.track_kind == K.TRACK_KIND_RIGID or not ok:
@@ -500,7 +501,7 @@ def run_sample(model: CoupledModel, *, x: np.ndarray, rail_irregularity: np.ndar
     hist = np.full((n_ch, kp.n_out), np.nan)
     states = np.full((N_DOF, kp.n_out if record_states else 0), np.nan)
 
-    def fail(code, text, p_static=np.full(8, np.nan)):
+    def fail(code, text, p_static=np.full(N_WHEEL, np.nan)):
         return RunResult(code, text, position, hist, np.full(n_ch, np.nan), np.full(n_ch, np.nan),
                          float("nan"), float("nan"), time.perf_counter() - t0, p_static,
                          states if record_states else None, float("nan"))
@@ -519,7 +520,7 @@ def run_sample(model: CoupledModel, *, x: np.ndarray, rail_irregularity: np.ndar
     X, diag, ok = static_equilibrium(model, kp, irr, tst)
     if not ok:
         return fail(RUN_STATIC_FAILED, STATUS_NAMES[RUN_STATIC_FAILED])
-    p_static = diag[:, :, kp.diag_p].reshape(8).copy()
+    p_static = diag[:, :, kp.diag_p].reshape(N_WHEEL).copy()
     if model.evaluation.static_wheel_load is not None:
         p_static[:] = float(model.evaluation.static_wheel_load)
     sos, zi, sos_acc, zi_acc, fc = _evaluation_filter(model)

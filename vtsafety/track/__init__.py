@@ -67,8 +67,9 @@ API (all kernels are numba ``@njit``; they mutate ``st`` in place and return an 
                                         [y, z, phi, y_dot, z_dot, phi_dot].
 ``rails_at(track, st, x_loads, out) -> int``  the same for all wheelsets, out float64[n, 2, 6];
                                         caches the mode shapes for the following track_update.
-``track_update(track, st, x_loads, loads, dt) -> int``  slab Newmark to n + 1, fastener forces,
-                                        rail A_{n+1} (A_n -> A_{n-1}).
+``track_update(track, st, x_loads, loads, dt) -> int``  foundation to n + 1 (the seam in
+                                        track/foundation.py; the slab by Newmark), fastener
+                                        forces, rail A_{n+1} (A_n -> A_{n-1}).
 ``track_transfer(track, st) -> int``    moving segment: shift the state by window_bays bays.
 ``slab_at``, ``fastener_force_at``, ``track_energy``    diagnostics.
 
@@ -121,9 +122,16 @@ from vtsafety.track.model import (
     new_track_state,
     stable_time_step,
 )
+from vtsafety.track.foundation import FOUNDATION_CRTS2, FOUNDATION_RIGID, FOUNDATIONS
 from vtsafety.track.params import CONVERGED_MODES_PER_SUPPORT, TrackParams
 
+#: The scenario's track models (track.model): the foundation of the flexible track
+#: (:data:`FOUNDATIONS`), or None for rigid rails (no track model; the rails move only with the
+#: irregularity).
+TRACK_MODELS = {"slab": "crts2", "rails": "rigid", "rigid": None}
+
 __all__ = [
+    "FOUNDATIONS", "FOUNDATION_CRTS2", "FOUNDATION_RIGID", "TRACK_MODELS",
     "CONVERGED_MODES_PER_SUPPORT", "TrackParams", "TrackModel", "TrackState", "build_track", "new_track_state",
     "stable_time_step", "track_positions", "track_static", "track_start", "track_predict",
     "rail_at", "rails_at", "track_update", "track_transfer", "slab_at", "fastener_force_at", "track_energy",

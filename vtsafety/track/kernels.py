@@ -13,8 +13,8 @@ import math
 import numpy as np
 
 from vtsafety._jit import njit
-from vtsafety.integrators import (newmark_coefficients, newmark_state, zhai_coefficients, zhai_displacement,
-                                  zhai_velocity)
+from vtsafety.integrators import zhai_coefficients, zhai_displacement, zhai_velocity
+from vtsafety.track.foundation import FOUNDATION_CRTS2, foundation_start, foundation_step, slab_at
 
 TRACK_OK = 0
 TRACK_LOAD_OUTSIDE = 1  # a wheel load lies outside the modelled segment (0, L)
@@ -312,109 +312,6 @@ def _support_projection(track, st):
 
 
 @njit(refcount=False)
-def _newmark_cache(track, st, dt):
-    """Inverse effective stiffness K + 4/dt^2 M + 2/dt C of every slab mode (average acceleration)."""
-    a0, a1, _, _ = newmark_coefficients(dt)
-    inv = st.newmark_inv
-    for f in range(3):
-        for r in range(track.n_slab_modes):
-            k11 = track.slab_k[f, r, 0, 0] + a0 * track.slab_mass[f, 0] + a1 * track.slab_c[f, r, 0, 0]
-            k12 = track.slab_k[f, r, 0, 1] + a1 * track.slab_c[f, r, 0, 1]
-            k21 = track.slab_k[f, r, 1, 0] + a1 * track.slab_c[f, r, 1, 0]
-            k22 = track.slab_k[f, r, 1, 1] + a0 * track.slab_mass[f, 1] + a1 * track.slab_c[f, r, 1, 1]
-            det = k11 * k22 - k12 * k21
-            inv[f, 0, 0, r] = k22 / det
-            inv[f, 0, 1, r] = -k12 / det
-            inv[f, 1, 0, r] = -k21 / det
-            inv[f, 1, 1, r] = k11 / det
-    st.newmark_dt[0] = dt
-
-
-@njit(inline="always")
-def _rail_side_load(track, rail_y, ux, uv, f, r):
-    """The rail-driven part of the fastener load on slab mode r, field f, times the spacing a
-    (divided by a: the load per unit length [N/m or N m/m]; the part of the fastener driven
-    by the slab itself sits in slab_k / slab_c)."""
-    h = track.arm_foot
-    lr2 = track.foot_half_width * track.foot_half_width
-    total = 0.0
-    if f == 0:
-        for s in range(2):
-            total += track.kh * (ux[0, s, r] + h * ux[2, s, r]) + track.ch * (uv[0, s, r] + h * uv[2, s, r])
-    elif f == 1:
-        for s in range(2):
-            total += track.kv * ux[1, s, r] + track.cv * uv[1, s, r]
-    else:
-        for s in range(2):
-            d = rail_y[s]
-            total += track.kv * (d * ux[1, s, r] + lr2 * ux[2, s, r])
-            total += track.cv * (d * uv[1, s, r] + lr2 * uv[2, s, r])
-    return total
-
-
-@njit(refcount=False)
-def _slab_newmark_field(track, st, dt, f):
-    """:func:`_slab_newmark` for one field (a loop over the slab modes with no branch inside)."""
-    a0, a1, a2, hdt = newmark_coefficients(dt)
-    inv_a = 1.0 / track.spacing
-    u, v, acc = st.slab_u, st.slab_v, st.slab_a
-    ux, uv = st.support_x, st.support_v
-    c = track.slab_c_t
-    inv = st.newmark_inv
-    m0 = track.slab_mass[f, 0]
-    m1 = track.slab_mass[f, 1]
-    rail_y = track.rail_y
-    for r in range(track.n_slab_modes):
-        p0 = _rail_side_load(track, rail_y, ux, uv, f, r) * inv_a
-        u0, u1 = u[f, 0, r], u[f, 1, r]
-        v0, v1 = v[f, 0, r], v[f, 1, r]
-        w0, w1 = acc[f, 0, r], acc[f, 1, r]
-        # rhs = F + M (a0 u + a2 v + a) + C (a1 u + v)
-        q0 = a1 * u0 + v0
-        q1 = a1 * u1 + v1
-        rhs0 = p0 + m0 * (a0 * u0 + a2 * v0 + w0)
-        rhs0 += c[f, 0, 0, r] * q0 + c[f, 0, 1, r] * q1
-        rhs1 = m1 * (a0 * u1 + a2 * v1 + w1)
-        rhs1 += c[f, 1, 0, r] * q0 + c[f, 1, 1, r] * q1
-        n0 = inv[f, 0, 0, r] * rhs0 + inv[f, 0, 1, r] * rhs1
-        n1 = inv[f, 1, 0, r] * rhs0 + inv[f, 1, 1, r] * rhs1
-        v[f, 0, r], na0 = newmark_state(n0, u0, v0, w0, a0, a2, hdt)
-        v[f, 1, r], na1 = newmark_state(n1, u1, v1, w1, a0, a2, hdt)
-        u[f, 0, r] = n0
-        u[f, 1, r] = n1
-        acc[f, 0, r] = na0
-        acc[f, 1, r] = na1
-
-
-@njit(refcount=False)
-def _slab_newmark(track, st, dt):
-    """Advance slab and supporting layer by one average-acceleration Newmark step (beta = 1/4,
-    gamma = 1/2) under the fastener load of the rail state in support_x / support_v, the
-    fastener's dependence on the slab itself treated implicitly."""
-    if st.newmark_dt[0] != dt:
-        _newmark_cache(track, st, dt)
-    _slab_newmark_field(track, st, dt, 0)
-    _slab_newmark_field(track, st, dt, 1)
-    _slab_newmark_field(track, st, dt, 2)
-
-
-@njit(refcount=False)
-def _slab_consistent_acceleration(track, st):
-    """Slab / supporting layer accelerations from the equations of motion at the current state
-    (M a = F - C v - K u), so that a Newmark run starts consistently (second order)."""
-    for f in range(3):
-        for r in range(track.n_slab_modes):
-            p0 = _rail_side_load(track, track.rail_y, st.support_x, st.support_v, f, r) / track.spacing
-            u0, u1 = st.slab_u[f, 0, r], st.slab_u[f, 1, r]
-            v0, v1 = st.slab_v[f, 0, r], st.slab_v[f, 1, r]
-            k, c = track.slab_k, track.slab_c
-            r0 = p0 - (k[f, r, 0, 0] * u0 + k[f, r, 0, 1] * u1 + c[f, r, 0, 0] * v0 + c[f, r, 0, 1] * v1)
-            r1 = -(k[f, r, 1, 0] * u0 + k[f, r, 1, 1] * u1 + c[f, r, 1, 0] * v0 + c[f, r, 1, 1] * v1)
-            st.slab_a[f, 0, r] = r0 / track.slab_mass[f, 0]
-            st.slab_a[f, 1, r] = r1 / track.slab_mass[f, 1]
-
-
-@njit(refcount=False)
 def _fastener_forces(track, st):
     """Fastener forces on the rails (eq. 23, energy-consistent form) as DST coefficients."""
     ux, uv = st.support_x, st.support_v
@@ -556,8 +453,7 @@ def track_update(track, st, x_loads, loads, dt):
             for k in range(track.n_modes):
                 rap[f, s, k] = ra[f, s, k]
     _support_projection(track, st)
-    if track.has_slab:
-        _slab_newmark(track, st, dt)
+    foundation_step(track, st, dt)
     _fastener_forces(track, st)
     status = _rail_accelerations(track, st, x_loads, loads)
     # one finiteness test for all modal accelerations: x * 0.0 is 0.0 for every finite x and NaN
@@ -579,8 +475,7 @@ def track_start(track, st, x_loads, loads):
     current state and loads, without advancing anything: the start of a run from an arbitrary
     state (after :func:`track_static` they are ~0)."""
     _support_projection(track, st)
-    if track.has_slab:
-        _slab_consistent_acceleration(track, st)
+    foundation_start(track, st)
     _fastener_forces(track, st)
     status = _rail_accelerations(track, st, x_loads, loads)
     for f in range(3):
@@ -601,7 +496,7 @@ def _static_residual(track, r, xvec, gsum, dsum, out):
     h = track.arm_foot
     lr2 = track.foot_half_width * track.foot_half_width
     a = track.spacing
-    has = track.has_slab and r < track.n_slab_modes
+    has = track.foundation == FOUNDATION_CRTS2 and r < track.n_slab_modes
     sy = xvec[6]
     sz = xvec[7]
     sr = xvec[8]
@@ -709,7 +604,7 @@ def track_static(track, st, x_loads, loads):
         for s in range(2):
             for f in range(3):
                 st.support_x[f, s, r] = sol[2 * f + s]
-        if track.has_slab and r < track.n_slab_modes:
+        if track.foundation == FOUNDATION_CRTS2 and r < track.n_slab_modes:
             for f in range(3):
                 st.slab_u[f, 0, r] = sol[6 + f]
                 st.slab_u[f, 1, r] = sol[9 + f]
@@ -806,23 +701,6 @@ def track_transfer(track, st):
 
 # ----------------------------------------------------------------------------------------------
 # Diagnostics
-
-
-@njit
-def slab_at(track, st, x, out):
-    """Slab (row 0) and supporting layer (row 1) [y, z, roll, y_dot, z_dot, roll_dot] at x.
-
-    out : float64[2, 6]; zeros for a rigid foundation.
-    """
-    for i in range(2):
-        for j in range(6):
-            out[i, j] = 0.0
-    for r in range(track.n_slab_modes):
-        sk = math.sin((r + 1) * math.pi * x / track.length)
-        for layer in range(2):
-            for f in range(3):
-                out[layer, f] += st.slab_u[f, layer, r] * sk
-                out[layer, 3 + f] += st.slab_v[f, layer, r] * sk
 
 
 @njit

@@ -21,7 +21,8 @@ import numpy as np
 
 from vtsafety.errors import ConfigError
 from vtsafety.integrators import ZHAI_PHI, ZHAI_PSI, zhai_coefficients
-from vtsafety.track.params import SLAB_MODELS, TrackParams
+from vtsafety.track.foundation import FOUNDATION_CRTS2, FOUNDATIONS
+from vtsafety.track.params import TrackParams
 
 FIELD_LATERAL = 0
 FIELD_VERTICAL = 1
@@ -43,8 +44,9 @@ class TrackModel(NamedTuple):
         Fastener spacing a [m].
     n_supports, n_modes, n_classes, n_slab_modes : int
         Fasteners N; rail modes per field; support classes in use min(n_modes, N); slab modes.
-    has_slab : int
-        1 when the slab / supporting layer is flexible, 0 for a rigid foundation.
+    foundation : int
+        The foundation below the fasteners (vtsafety.track.foundation: FOUNDATION_CRTS2 for the
+        flexible slab and supporting layer, FOUNDATION_RIGID).
     x_start : float
         Track position of the front wheel at running distance 0 [m].
     run_length : float
@@ -95,7 +97,7 @@ class TrackModel(NamedTuple):
     n_modes: int
     n_classes: int
     n_slab_modes: int
-    has_slab: int
+    foundation: int
     x_start: float
     run_length: float
     rail_field_mass: np.ndarray
@@ -204,10 +206,10 @@ def _check(params: TrackParams) -> None:
         value = getattr(params, name)
         if not (math.isfinite(value) and value >= 0.0):
             raise ConfigError(f"[track -> {name}] must be a finite number >= 0, got {value!r}")
-    if params.slab_model not in SLAB_MODELS:
+    if params.slab_model not in FOUNDATIONS:
         raise ConfigError(
-            f"[track -> slab_model] unknown model {params.slab_model!r}; "
-            f"valid: {', '.join(SLAB_MODELS)}"
+            f"[track -> slab_model] unknown foundation {params.slab_model!r}; "
+            f"valid: {', '.join(FOUNDATIONS)}"
         )
     if params.n_rail_modes < 0 or params.n_slab_modes < 0:
         raise ConfigError("[track -> n_rail_modes / n_slab_modes] must be >= 0")
@@ -276,7 +278,8 @@ def build_track(params: TrackParams = TrackParams()) -> TrackModel:
             f"[track -> n_slab_modes] = {n_slab} exceeds the {n_classes} support classes the "
             "rail couples to"
         )
-    has_slab = 1 if params.slab_model == "crts2" else 0
+    foundation = FOUNDATIONS[params.slab_model]
+    has_slab = foundation == FOUNDATION_CRTS2
 
     kappa = np.arange(1, n_modes + 1) * math.pi / length  # wavenumbers [rad/m]
     m_r = params.rail_mass
@@ -365,7 +368,7 @@ def build_track(params: TrackParams = TrackParams()) -> TrackModel:
         n_modes=int(n_modes),
         n_classes=int(n_classes),
         n_slab_modes=int(n_slab if has_slab else 0),
-        has_slab=has_slab,
+        foundation=foundation,
         x_start=float(x_start),
         run_length=float(params.run_length),
         rail_field_mass=field_mass,

@@ -78,6 +78,7 @@ class TrackParams(NamedTuple):
     Slab, CA mortar, supporting layer, subgrade [S][C][G][A]
     --------------------------------------------------------
     slab_model : str
+        The foundation below the fasteners, one of vtsafety.track.foundation.FOUNDATIONS:
         ``"crts2"``: continuous slab and supporting layer as beams on spring-damper layers
         (vertical bending, lateral bending, torsion with a rigid cross-section);
         ``"rigid"``: fasteners on a rigid foundation.
@@ -188,10 +189,8 @@ class TrackParams(NamedTuple):
     window_step: float = 10.0
 
 
-SLAB_MODELS = ("crts2", "rigid")
-
 #: Rail modes per support of the converged discretisation (``track.rail_modes: converged``), chosen
 #: by ``scripts/study_track_convergence.py`` (table in docs/track-convergence.md).
 CONVERGED_MODES_PER_SUPPORT = 1.6
 
-__all__ = ["TrackParams", "SLAB_MODELS", "CONVERGED_MODES_PER_SUPPORT"]
+__all__ = ["TrackParams", "CONVERGED_MODES_PER_SUPPORT"]

@@ -23,6 +23,7 @@ from vtsafety.line.kernels import (
     FR_WX,
     FR_WZ,
 )
+from vtsafety.vehicle.params import DOF_PER_BODY, DOF_WS, N_BODY, N_WHEELSET
 
 
 @njit(refcount=False)
@@ -228,8 +229,8 @@ def vehicle_forces(veh, X, V, u_yd, speed, F, udot_yd, work, fr, curved):
         _apply(F, a, arm[d, 0], arm[d, 1], arm[d, 2], -f, 0.0, 0.0)
         _apply(F, b, arm[d, 3], arm[d, 4], arm[d, 5], f, 0.0, 0.0)
     # wheelset gyroscopic terms (eq. 18)
-    for j in range(4):
-        k = 5 * (3 + j)
+    for j in range(N_WHEELSET):
+        k = DOF_WS + DOF_PER_BODY * j
         omega = speed / veh.r0 + V[k + 3]
         if curved:
             F[k + 2] += veh.I_wy * omega * (V[k + 4] + fr[3 + j, FR_WZ])
@@ -238,8 +239,8 @@ def vehicle_forces(veh, X, V, u_yd, speed, F, udot_yd, work, fr, curved):
             F[k + 2] += veh.I_wy * omega * V[k + 4]
             F[k + 4] -= veh.I_wy * omega * V[k + 2]
     if curved:
-        for b in range(7):
-            k = 5 * b
+        for b in range(N_BODY):
+            k = DOF_PER_BODY * b
             m = veh.mass[k]
             F[k] += m * (fr[b, FR_QY] + veh.z_cg[b] * fr[b, FR_ALX])
             F[k + 1] += m * fr[b, FR_AZ]

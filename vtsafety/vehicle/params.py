@@ -31,15 +31,20 @@ from typing import NamedTuple
 
 import numpy as np
 
-N_BODY = 7
-N_DOF = 35
 GRAVITY = 9.81  # [m/s^2]
 
 # body indices
 CAR, BOGIE1, BOGIE2 = 0, 1, 2
 WHEELSETS = (3, 4, 5, 6)
+N_BODY = 7
+N_WHEELSET = len(WHEELSETS)
+N_WHEEL = 2 * N_WHEELSET
 # DOF indices inside a body
 DY, DZ, DROLL, DPITCH, DYAW = 0, 1, 2, 3, 4
+DOF_PER_BODY = 5
+N_DOF = DOF_PER_BODY * N_BODY  # 35
+#: first DOF of the leading wheelset (wheelset j's lateral displacement is DOF_WS + 5 j)
+DOF_WS = DOF_PER_BODY * WHEELSETS[0]
 
 
 class VehicleParams(NamedTuple):
