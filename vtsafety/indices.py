@@ -26,6 +26,7 @@ class Index(NamedTuple):
     limit_kind: str  # "upper" or "absolute"
     limit: str  # key of the limit in evaluation.limits / the named limit sets
     curved_only: bool = False  # written and evaluated on curved lines only
+    guiding: bool = False  # a guiding (lateral wheel-rail) quantity: shown against cant deficiency
 
 
 #: The rule "10 kN + P0/3" of a limit (Prud'homme's limit, EN 14363's track shift force), P0 the
@@ -38,11 +39,12 @@ INDICES: tuple[Index, ...] = (
     Index("load_reduction_right", "1", "wheel load reduction ΔP/P",
           "Largest wheel load reduction rate of the right wheels", "upper", "load_reduction"),
     Index("derailment_left", "1", "derailment coefficient Q/P",
-          "Largest derailment coefficient |Q|/P of the left wheels", "upper", "derailment"),
+          "Largest derailment coefficient |Q|/P of the left wheels", "upper", "derailment", guiding=True),
     Index("derailment_right", "1", "derailment coefficient Q/P",
-          "Largest derailment coefficient |Q|/P of the right wheels", "upper", "derailment"),
+          "Largest derailment coefficient |Q|/P of the right wheels", "upper", "derailment", guiding=True),
     Index("wheelset_lateral_force", "N", "wheelset lateral force H",
-          "Largest wheelset lateral force |H| of the four wheelsets", "absolute", "wheelset_lateral_force"),
+          "Largest wheelset lateral force |H| of the four wheelsets", "absolute", "wheelset_lateral_force",
+          guiding=True),
     Index("carbody_acc_vertical", "m/s^2", "car-body vertical acceleration",
           "Car-body vertical acceleration at the evaluated floor point(s): the signed value of largest magnitude "
           "(evaluation.carbody_points; paper: the reference point 0)", "absolute", "carbody_acc_vertical"),
@@ -51,7 +53,7 @@ INDICES: tuple[Index, ...] = (
           "(evaluation.carbody_points; paper: the reference point 0)", "absolute", "carbody_acc_lateral"),
     Index("track_shift_force", "N", "track shift force ΣY (2 m)",
           "Largest track shift force |SY| (2 m sliding mean) of the four wheelsets", "absolute", "track_shift_force",
-          curved_only=True),
+          curved_only=True, guiding=True),
 )
 
 BY_NAME = {ix.name: ix for ix in INDICES}

@@ -217,27 +217,28 @@ def build_model(vehicle: VehicleParams | None = None, track=None, contact=None,
                         floor, diag_cols, line)
 
 
-_PLACEHOLDER = []
+#: Models of the right numba types for the seams a run does not use (the kernel's argument types
+#: stay fixed, so that one compiled kernel serves every combination), built once per process.
+_PLACEHOLDER: dict[str, Any] = {}
 
 
 def _placeholder_profile_contact():
     """A profile contact model of the right numba type for runs that use the conical contact."""
-    if not _PLACEHOLDER:
+    if "contact" not in _PLACEHOLDER:
         from vtsafety.contact.model import build_contact_model
 
-        _PLACEHOLDER.append(build_contact_model())
-    return _PLACEHOLDER[0]
+        _PLACEHOLDER["contact"] = build_contact_model()
+    return _PLACEHOLDER["contact"]
 
 
 def _placeholder_track():
     """A small rigid-foundation track of the right numba type for rigid-track runs."""
-    if len(_PLACEHOLDER) < 2:
+    if "track" not in _PLACEHOLDER:
         from vtsafety.track import TrackParams, build_track
 
-        _placeholder_profile_contact()
-        _PLACEHOLDER.append(build_track(TrackParams(slab_model="rigid", run_length=2.0,
-                                                    vehicle_length=1.0, end_margin=1.0)))
-    return _PLACEHOLDER[1]
+        _PLACEHOLDER["track"] = build_track(TrackParams(slab_model="rigid", run_length=2.0, vehicle_length=1.0,
+                                                        end_margin=1.0))
+    return _PLACEHOLDER["track"]
 
 
 def run_layout(model: CoupledModel, x: np.ndarray) -> RunLayout:

@@ -30,6 +30,7 @@ import numpy as np
 
 from vtsafety.config.units import kmh as to_kmh
 from vtsafety.errors import ConfigError, StoreError
+from vtsafety.indices import BY_NAME
 from vtsafety.report import analysis
 from vtsafety.report.data import (
     Evolution,
@@ -544,7 +545,7 @@ def _make_plots(pdir: Path, ev: Evolution, other: Evolution | None, summary: dic
             add("speed", name, None, files,
                 f"{name}: extreme value over the window at 68.3/95.4/99.7 % probability versus speed")
             line = summary.get("line")
-            if line and name.startswith(("derailment", "wheelset_lateral_force", "track_shift_force")):
+            if line and name in BY_NAME and BY_NAME[name].guiding:
                 deficiency = np.array([r["cant_deficiency_mm"] for r in line["speeds"]])[order]
                 files = plots.speed_dependence(
                     pdir / f"deficiency_{slug}", title=f"{name}: extreme value versus cant deficiency",
