@@ -35,9 +35,10 @@ import h5py
 import numpy as np
 
 from vtsafety.config import Scenario
-from vtsafety.indices import CURVE_CHANNELS, INDICES, LIMIT_KINDS
 from vtsafety.errors import ConfigError, StoreError
+from vtsafety.indices import LIMIT_KINDS
 from vtsafety.io import hdf5 as h5io
+from vtsafety.runner import STATUS_FAILED, STATUS_NOT_RUN, STATUS_OK, ChannelSpec, VehicleTrackRunner
 from vtsafety.samples import VARIABLES, SampleSet, read_samples
 from vtsafety.study import output_positions
 
@@ -45,9 +46,6 @@ from vtsafety.study import output_positions
 #: (files without it come from an older vts that took them from the stored samples).
 EXTREMES_DEFINITION = "evaluation signals at every time step of the evaluation window"
 
-STATUS_NOT_RUN = 0
-STATUS_OK = 1
-STATUS_FAILED = 2
 MAX_CRASH_RETRIES = 3
 
 
@@ -64,108 +62,6 @@ class SampleOutcome:
     extreme_min: np.ndarray | None = None
     wall_time_s: float = 0.0
     scalars: dict | None = None  # per-sample numbers (e.g. Sperling indices), by name
-
-
-@dataclasses.dataclass(frozen=True)
-class ChannelSpec:
-    names: tuple[str, ...]
-    units: tuple[str, ...]
-    descriptions: tuple[str, ...]
-    # per-sample scalars the runner returns as a 6th item of ``run``: (name, units, description)
-    scalars: tuple[tuple[str, str, str], ...] = ()
-
-
-SPERLING_SCALARS = (
-    ("sperling_vertical", "", "Sperling ride index W_z, vertical, at the reference floor point (max over 5 s segments)"),
-    ("sperling_lateral", "", "Sperling ride index W_z, lateral, at the reference floor point (max over 5 s segments)"),
-)
-
-
-class VehicleTrackRunner:
-    """Runs one sample through the coupled vehicle-track model (the default runner).
-
-    The model is built once per process from the scenario and cached; instances are small and
-    picklable.  ``all_channels`` stores every channel whatever the scenario's ``output.channels``.
-    """
-
-    _cache: dict = {}
-
-    def __init__(self, all_channels: bool = False):
-        self.all_channels = all_channels
-
-    def channels(self, scenario: Scenario) -> ChannelSpec:
-        from vtsafety import dynamics
-        from vtsafety.study import evaluation_params, line_model
-
-        n_floor = len(evaluation_params(scenario).floor_points)
-        all_names, all_units, all_desc = dynamics.channel_table(n_floor, curved=line_model(scenario).curved)
-        units = dict(zip(all_names, all_units))
-        descriptions = dict(zip(all_names, all_desc))
-        names = all_names
-        if scenario.output.channels == "indices" and not self.all_channels:
-            names = tuple(n for n in tuple(ix.name for ix in INDICES) + CURVE_CHANNELS if n in all_names)
-        return ChannelSpec(
-            names=names,
-            units=tuple(units[n] for n in names),
-            descriptions=tuple(descriptions[n] for n in names),
-            scalars=SPERLING_SCALARS,
-        )
-
-    def model(self, samples: SampleSet):
-        key = samples.sha256
-        model = self._cache.get(key)
-        if model is None:
-            from vtsafety.study import build_model
-
-            self._cache.clear()
-            model = self._cache[key] = build_model(samples.scenario)
-        return model
-
-    def check(self, samples: SampleSet) -> None:
-        """Build the model once in the parent and refuse a scenario it cannot run (e.g. a time step
-        above the stability limit of the explicit integration), before any output is created."""
-        try:
-            self.model(samples)
-        except ValueError as exc:
-            where = "[solver -> time_step] " if "dt" in str(exc) else ""
-            raise ConfigError(f"{where}{exc}") from None
-
-    def needs_compiling(self) -> bool:
-        """True when the step kernels are not in numba's on-disk cache yet (a first run)."""
-        from vtsafety._jit import cache_is_warm
-
-        return not cache_is_warm("dynamics.kernel", "run_kernel")
-
-    def warm_up(self, samples: SampleSet) -> None:
-        """Compile (or load from the cache) every kernel once, in the parent, before a fan-out.
-
-        Runs a 2 m sample on perfect track with a copy of the scenario, so that workers load the
-        compiled code from the on-disk cache instead of racing to compile and write it.
-        """
-        from vtsafety import dynamics
-        from vtsafety.config import Scenario
-        from vtsafety.study import build_model, irregularity_grid
-
-        data = samples.scenario.model_dump(mode="json")
-        data["solver"].update(lead_in=1.0, evaluation_length=2.0)
-        tiny = Scenario.model_validate(data)
-        x = irregularity_grid(tiny)
-        dynamics.run_sample(build_model(tiny), x=x, rail_irregularity=np.zeros((4, x.size)),
-                            speed=float(samples.scenario.operation.speeds[0]))
-
-    def run(self, samples: SampleSet, k: int, speed: float, channels: Sequence[str]):
-        from vtsafety import dynamics
-        from vtsafety.study import irregularity_grid
-
-        model = self.model(samples)
-        x = irregularity_grid(samples.scenario)
-        rail = samples.rail_irregularity(k, x)
-        result = dynamics.run_sample(model, x=x, rail_irregularity=rail, speed=speed)
-        if result.status != dynamics.RUN_OK:
-            return result.status, result.reason or f"status {result.status}", None, None, None
-        index = [model.channels.index(c) for c in channels]
-        scalars = {"sperling_vertical": result.sperling_vertical, "sperling_lateral": result.sperling_lateral}
-        return STATUS_OK, "", result.histories[index], result.extreme_max[index], result.extreme_min[index], scalars
 
 
 @dataclasses.dataclass(frozen=True)
@@ -885,7 +781,8 @@ def export_histories_csv(histories_path: str | Path, csv_path: str | Path, *, po
     return csv_path
 
 
-__all__ = ["SampleOutcome", "SimulateSummary", "VehicleTrackRunner", "output_positions", "simulate_file"]
+__all__ = ["STATUS_FAILED", "STATUS_NOT_RUN", "STATUS_OK", "ChannelSpec", "SampleOutcome", "SimulateSummary",
+           "VehicleTrackRunner", "output_positions", "simulate_file"]
 
 from vtsafety._callable import make_callable  # noqa: E402 - after the module's own names
 

@@ -37,7 +37,7 @@ from vtsafety.dynamics.conical import conical_contact
 from vtsafety.dynamics.curve import vehicle_frames
 from vtsafety.dynamics.indices import (AGG_AY, AGG_AZ, AGG_DL, AGG_DR, AGG_H, AGG_LRL, AGG_LRR, CC_AQ, CC_CANT,
                                        CC_KAPPA, CC_SY, CC_SYMAX, CH_ACC, CH_DPP, CH_H, CH_P, CH_Q, CH_QP, CH_YW, N_AGG)
-from vtsafety.dynamics.irregularity import irregularity_at
+from vtsafety.line.irregularity import irregularity_at
 from vtsafety.integrators import zhai_coefficients, zhai_displacement, zhai_velocity
 from vtsafety.line.kernels import FR_ALX, FR_ALZ, FR_AZ, FR_KAPPA, FR_PHI, FR_QY, FR_WZ, N_FRAME
 from vtsafety.track.kernels import (

@@ -1,7 +1,11 @@
-"""The line: design geometry (curvature, cant) along the distance, read by the step kernel.
+"""The line: the two inputs that vary along the distance, read by the step kernel.
 
-The irregularity is the other position-dependent input; it is superposed on the design
-geometry (the rails' irregular positions are measured in the track frame that follows the line).
+* Design geometry (curvature, cant, their rates): compiled by :func:`build_line` into a segment
+  table, read in the step by ``vtsafety.line.kernels`` (``line_at``, ``body_frame``).
+* Irregularity: the rails' irregular positions on a uniform grid, superposed on the design
+  geometry (measured in the track frame that follows the line), read in the step by
+  ``vtsafety.line.irregularity.irregularity_at`` (interpolation and fade-in).
+
 See ``docs/curved-track.md`` for the equations the design geometry adds.
 """
 
