@@ -51,6 +51,10 @@ CONTACT_OK = 0
 CONTACT_LIFT = 1  # at least one wheel off its rail (its forces are zero); not an error
 CONTACT_RANGE = 2  # a contact point at the edge of a profile or outside the table
 
+# contact-geometry paths (ContactModel.geometry_mode; by name in vtsafety.contact.model.GEOMETRY_MODES)
+GEOMETRY_ONLINE = 0  # the search every call
+GEOMETRY_TABLE = 1  # the precomputed table's candidates, refined
+
 V_CREEP_MIN = 1.0e-3  # below this forward speed creep forces are set to zero [m/s]
 NO_RAIL_GAP = 1.0  # vertical gap returned where the trace point lies beside the rail head [m]
 MIN_CURV_RATIO = 1.0e-2
@@ -199,6 +203,15 @@ def _search(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
             best = g
             ibest = i
         i += stride
+    return _refine(cm, side, ibest, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+
+
+@njit(refcount=False)
+def _refine(cm, side, ibest, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
+    """The contact point near coarse node ``ibest``: fine scan over +-one coarse stride, then the
+    parabolic vertex; tuple (gap, u_w, u_r, px, py, pz, status)."""
+    n = cm.wheel_h.shape[0]
+    stride = cm.coarse_stride
     # fine scan around the coarse minimum
     lo = ibest - stride
     hi = ibest + stride
@@ -419,7 +432,7 @@ def _table(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
 
 @njit(refcount=False)
 def _locate(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
-    if cm.geometry_mode == 1:
+    if cm.geometry_mode == GEOMETRY_TABLE:
         return _table(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi)
     return _search(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi)
 

@@ -25,11 +25,10 @@ from typing import NamedTuple
 import numpy as np
 
 from vtsafety.contact import creep, hertz
+from vtsafety.contact.kernel import GEOMETRY_ONLINE, GEOMETRY_TABLE
 from vtsafety.contact.profiles import Profile, rail_gauge_point, rail_profile, wheel_profile
 from vtsafety.errors import ConfigError
 
-GEOMETRY_ONLINE = 0
-GEOMETRY_TABLE = 1
 #: the contact-geometry paths, by the scenario's name (contact.geometry)
 GEOMETRY_MODES = {"online": GEOMETRY_ONLINE, "table": GEOMETRY_TABLE}
 

@@ -20,10 +20,12 @@ API
 Conventions: track frame x forward, y left, z up; running distance ``position`` is that of the
 leading wheelset; wheel ``w{j}{L,R}`` is the left/right wheel of wheelset j (1 leading).
 
-Run layout: the leading wheelset starts at ``x[0] + 20 m + 2 dx`` (whole vehicle on the
-irregularity grid), at the static equilibrium on perfect track (the irregularity fades in over
+Run layout (``vtsafety.dynamics.layout``, the one definition every layer uses): the leading
+wheelset starts at ``x[0] + vehicle length + 2 dx`` (whole vehicle on the irregularity grid),
+at the static equilibrium on perfect track (the irregularity fades in over
 ``SolverParams.ramp_length``), runs ``lead_in`` and then ``evaluation_length`` metres; the grid
-must reach ``x[0] + 20.5 m + lead_in + evaluation_length`` (else status ``RUN_INPUT``).
+must reach two intervals beyond the last output (else status ``RUN_INPUT``).
+``planned_layout``/``planned_grid`` give the grid on which the start is running distance 0.
 
 Contact: pass ``contact=vtsafety.contact.build_contact_model(...)`` (profile based; the table
 geometry mode is about twice as fast) or a :class:`~vtsafety.dynamics.conical.ConicalContact`
