@@ -68,7 +68,7 @@ def contact(
             gauge_depth=c.gauge_measuring_depth, back_to_back=c.flange_back_distance,
             cant=c.rail_cant, friction=c.friction, young_modulus=c.youngs_modulus,
             poisson=c.poisson_ratio, normal_model=NORMAL_MODELS[c.normal_model],
-            creep_model=CREEP_MODELS[c.creep_model],
+            creep_model=CREEP_MODELS[c.creep_model], multi_point=c.points == "multi",
             r0=sc.vehicle.geometry.wheel_radius,
         )
         load = getattr(sc, "static_axle_load", None)
@@ -92,7 +92,7 @@ def contact(
         rolling_radius=settings["r0"], rail_cant=settings["cant"], track_gauge=settings["gauge"],
         gauge_depth=settings["gauge_depth"], back_to_back=settings["back_to_back"],
         flange_back_position=flange_back * 1e-3, normal_model=settings["normal_model"],
-        creep_model=settings["creep_model"],
+        creep_model=settings["creep_model"], multi_point=settings.get("multi_point", True),
     )
     err_console.print("building the contact model (first run compiles, ~1 min) ...", markup=False)
     cm = build_contact_model(settings["wheel"], settings["rail"], params)

@@ -72,6 +72,9 @@ class ContactParams(NamedTuple):
     geometry_mode : int
         ``GEOMETRY_ONLINE`` (contact search every call) or ``GEOMETRY_TABLE`` (precomputed table
         versus relative lateral shift and roll).
+    multi_point : bool
+        Every separate contact point of a wheel carries load (vtsafety.contact.points: tread and
+        flange at once); False: the deepest point only (the single-point model).
     """
 
     friction: float = 0.3
@@ -88,15 +91,18 @@ class ContactParams(NamedTuple):
     normal_model: int = hertz.NORMAL_HERTZ
     creep_model: int = creep.CREEP_KALKER
     geometry_mode: int = GEOMETRY_ONLINE
+    multi_point: bool = True
 
 
 class ContactModel(NamedTuple):
     """Compiled contact model (all SI); see the module notes for the geometry.
 
     Profiles are uniform grids: wheel h(u) (radius increase) and rail z(u) (height), each with
-    first and second derivatives.  ``table`` is float64[2, 3, n_shift, n_roll] (side left/right;
-    fields gap at nominal height, wheel u, rail u) on the grid ``tab_shift0 + i tab_dshift``,
-    ``tab_roll0 + j tab_droll``; a [2, 3, 1, 1] dummy when not built.
+    first and second derivatives.  ``table`` is float64[2, 9, n_shift, n_roll] (side left/right;
+    per contact slot 0-2 the fields gap at nominal height, wheel u, rail u, NaN where a slot is
+    empty; vtsafety.contact.points) on the grid ``tab_shift0 + i tab_dshift``,
+    ``tab_roll0 + j tab_droll``; a [2, 9, 1, 1] dummy when not built.  ``multi_point``: 1 when
+    every separate point carries load, 0 for the deepest only.
     """
 
     wheel_u0: float
@@ -122,6 +128,7 @@ class ContactModel(NamedTuple):
     normal_model: int
     creep_model: int
     geometry_mode: int
+    multi_point: int
     coarse_stride: int
     hertz_coeffs: np.ndarray
     kalker_x0: float
@@ -208,7 +215,7 @@ def build_contact_model(
     e_star = params.young_modulus / (2.0 * (1.0 - nu * nu))
     g_mod = params.young_modulus / (2.0 * (1.0 + nu))
     kx0, kdx, kval = creep.kalker_fine_table(nu)
-    dummy = np.zeros((2, 3, 1, 1))
+    dummy = np.full((2, 9, 1, 1), np.nan)
     w, r = wp.arrays, rp.arrays
     cm = ContactModel(
         w.u0, w.du, w.z, w.dz, w.d2z,
@@ -216,7 +223,8 @@ def build_contact_model(
         float(params.rolling_radius), float(b), float(rail_y0), float(params.rolling_radius),
         float(cant), float(params.shear_centre_depth),
         float(params.friction), float(e_star), float(g_mod), float(nu),
-        int(params.normal_model), int(params.creep_model), GEOMETRY_ONLINE, int(coarse_stride),
+        int(params.normal_model), int(params.creep_model), GEOMETRY_ONLINE, int(bool(params.multi_point)),
+        int(coarse_stride),
         np.ascontiguousarray(hertz.FIT_COEFFS), kx0, kdx, kval,
         0.0, 1.0, 0.0, 1.0, dummy,
     )
@@ -239,7 +247,7 @@ def build_table(cm: ContactModel, shift=(-0.03, 0.03, 2.0e-4), roll=(-0.03, 0.03
 
     shifts = np.arange(shift[0], shift[1] + 0.5 * shift[2], shift[2])
     rolls = np.arange(roll[0], roll[1] + 0.5 * roll[2], roll[2])
-    table = np.empty((2, 3, shifts.size, rolls.size))
+    table = np.empty((2, 9, shifts.size, rolls.size))
     online = cm._replace(geometry_mode=GEOMETRY_ONLINE)
     kernel.fill_table(online, shifts, rolls, table)
     return cm._replace(
