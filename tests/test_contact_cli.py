@@ -26,7 +26,7 @@ def test_default_pair_is_sensible():
     names = [c["name"] for c in doc["columns"]]
     units = {c["name"]: c["unit"] for c in doc["columns"]}
     assert units["delta_r"] == "mm" and units["y"] == "mm" and units["N_left"] == "kN"
-    rows = np.array(doc["rows"])
+    rows = np.array([[np.nan if v is None else v for v in r] for r in doc["rows"]])  # null: no second point
     y = rows[:, names.index("y")]
     dr = rows[:, names.index("delta_r")]
     i0 = int(np.argmin(np.abs(y)))

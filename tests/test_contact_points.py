@@ -115,3 +115,73 @@ def test_no_spurious_points_on_the_conical_part_of_the_tread(cm):
     for y in np.linspace(-3e-3, 3e-3, 13):
         gaps, _ = _search(cm, y)
         assert gaps.size == 1
+
+
+def _loaded_sweep(points, shifts):
+    from vtsafety.contact.characterise import _loaded
+
+    cm = study.contact_model(scenario_from_text(f"contact: {{points: {points}}}\n"))
+    ok, p_left, h = [], [], []
+    for y in shifts:
+        _, _, d, converged, _ = _loaded(cm, float(y), 140e3)
+        ok.append(converged)
+        p_left.append(d[0, K.DIAG_P])
+        h.append(d[0, K.DIAG_Q] + d[1, K.DIAG_Q])
+    return np.array(ok), np.array(p_left), np.array(h)
+
+
+def test_the_loaded_balance_converges_through_flange_contact_and_the_forces_stay_continuous():
+    """A wheelset carrying 140 kN at rest, shifted 0 to 9.9 mm in 0.01 mm steps (default pair,
+    table path): with every separate point carrying load the vertical and roll balance is met at
+    every shift, and up to 9.5 mm the left wheel load changes by less than 1.5 % of the static
+    wheel load per step and the lateral force by less than 3 % (measured: 0.70 kN and 1.6 kN,
+    where the deepest point moves from the tread to the flange root at 4.3 mm).  With the deepest
+    point only the balance has no solution at that jump (4.27 and 4.28 mm)."""
+    shifts = np.arange(0.0, 9.9001e-3, 0.01e-3)
+    ok, p_left, h = _loaded_sweep("multi", shifts)
+    assert ok.all(), f"unconverged at {np.round(shifts[~ok] * 1e3, 2)} mm"
+    step = 0.015 * 70e3
+    # beyond 9.5 mm the flange angle steepens (28 to 40 degrees by 9.9 mm) and the load rises
+    # by up to 1.6 kN and H by 5.4 kN per step, with or without the multi-point model
+    upto = shifts[:-1] < 9.5e-3
+    assert np.max(np.abs(np.diff(p_left))[upto]) < step
+    assert np.max(np.abs(np.diff(h))[upto]) < 2 * step
+    ok1, _, _ = _loaded_sweep("single", shifts[(shifts > 4.0e-3) & (shifts < 4.6e-3)])
+    assert not ok1.all()
+
+
+def test_the_wheelset_force_is_the_sum_over_every_point():
+    from vtsafety.contact.characterise import _loaded
+
+    cm = study.contact_model(scenario_from_text(""))
+    _, phi, d, ok, fz = _loaded(cm, 9.0e-3, 140e3)  # on the flange, two points on the left wheel
+    assert ok and d[0, K.DIAG_NPOINTS] == 2
+    per_point = sum(d[w, o + K.DIAG_P] for w in range(2)
+                    for o in (0, K.DIAG_SECONDARY, K.DIAG_SECONDARY + K.N_POINT_DIAG))
+    # DIAG_P of the first block is the wheel's total: the first point's own share plus the others
+    own = d[0, K.DIAG_P] - d[0, K.DIAG_SECONDARY + K.DIAG_P] - d[0, K.DIAG_SECONDARY + K.N_POINT_DIAG + K.DIAG_P]
+    assert own > 0 and d[0, K.DIAG_SECONDARY + K.DIAG_P] + d[0, K.DIAG_SECONDARY + K.N_POINT_DIAG + K.DIAG_P] > 1e3
+    assert d[0, K.DIAG_P] + d[1, K.DIAG_P] == pytest.approx(fz, rel=1e-12)
+    assert per_point - d[0, K.DIAG_P] - d[1, K.DIAG_P] == pytest.approx(
+        d[0, K.DIAG_SECONDARY + K.DIAG_P] + d[0, K.DIAG_SECONDARY + K.N_POINT_DIAG + K.DIAG_P]
+        + d[1, K.DIAG_SECONDARY + K.DIAG_P] + d[1, K.DIAG_SECONDARY + K.N_POINT_DIAG + K.DIAG_P], rel=1e-12)
+
+
+def test_characterisation_lists_the_points_per_wheel():
+    from vtsafety.contact.characterise import characterise
+
+    shifts = np.array([0.0, 9.0e-3])
+    names = None
+    res = {}
+    for points in ("multi", "single"):
+        cm = study.contact_model(scenario_from_text(f"contact: {{points: {points}}}\n"))
+        c = characterise(cm, shifts)
+        names = [col[0] for col in c.columns]
+        res[points] = c.rows
+    multi, single = res["multi"], res["single"]
+    k = names.index
+    assert multi[0, k("points_left")] == 1 and multi[1, k("points_left")] == 2
+    assert multi[1, k("N2_left")] > 1.0 and multi[1, k("yw2_left")] < -10.0  # on the flange [kN, mm]
+    assert np.all(single[:, k("points_left")] == 1) and np.all(single[:, k("N2_left")] == 0.0)
+    # the flange's lateral force at 9 mm, with its second point: a few kN apart from one point
+    assert multi[1, k("H")] != single[1, k("H")]

@@ -25,10 +25,14 @@ from vtsafety.contact import (
     DIAG_F23,
     DIAG_F33,
     DIAG_N,
+    DIAG_NPOINTS,
+    DIAG_Q,
     DIAG_R,
+    DIAG_SECONDARY,
     DIAG_YR,
     DIAG_YW,
     N_DIAG,
+    N_POINT_DIAG,
     ContactModel,
     rigid_contact_position,
     wheelset_contact,
@@ -71,6 +75,27 @@ STATUS_UNCONVERGED = 8
 BALANCE_TOLERANCE = 1e-6
 
 COLUMNS.append(("Fz_sum", "kN", "vertical force of both contacts on the wheelset (must equal the axle load)"))
+COLUMNS += [
+    ("H", "kN", "lateral force of both rails on the wheelset (to the left), all contact points"),
+    ("points_left", "-", "contact points of the left wheel carrying load"),
+    ("points_right", "-", "contact points of the right wheel carrying load"),
+    ("yw2_left", "mm", "left wheel: position of the second point on the wheel profile (the stronger other point)"),
+    ("N2_left", "kN", "left wheel: normal force of the second point"),
+    ("yw2_right", "mm", "right wheel: position of the second point on the wheel profile"),
+    ("N2_right", "kN", "right wheel: normal force of the second point"),
+]
+
+
+def _second(row):
+    """(yw, N) of the stronger of a wheel's secondary points, or (nan, 0)."""
+    best = (math.nan, 0.0)
+    for o in (DIAG_SECONDARY, DIAG_SECONDARY + N_POINT_DIAG):
+        if row[o + DIAG_N] > best[1]:
+            best = (row[o + DIAG_YW], row[o + DIAG_N])
+    return best
+
+
+_FZ = [c[0] for c in COLUMNS].index("Fz_sum")
 
 
 class Characterisation(NamedTuple):
@@ -141,7 +166,9 @@ def characterise(cm: ContactModel, shifts, *, axle_load: float = 140e3, amplitud
         Wheelset yaw angle for the loaded solve [rad] (the conicity is always at zero yaw).
 
     Rows whose loaded solve does not balance the axle load and the roll moment get status
-    :data:`STATUS_UNCONVERGED` and NaN in every column but ``y`` and ``Fz_sum``.
+    :data:`STATUS_UNCONVERGED` and NaN in every column but ``y`` and ``Fz_sum``.  Every
+    separate contact point carries load when the model's ``multi_point`` is set; the columns
+    give the points per wheel and the second point's position and normal force.
     """
     shifts = np.asarray(shifts, dtype=float)
     rows = np.empty((shifts.size, len(COLUMNS)))
@@ -160,9 +187,12 @@ def characterise(cm: ContactModel, shifts, *, axle_load: float = 140e3, amplitud
             L[DIAG_N] * 1e-3, R[DIAG_N] * 1e-3,
             L[DIAG_F11] * 1e-6, L[DIAG_F22] * 1e-6, L[DIAG_F23] * 1e-3, L[DIAG_F33],
             R[DIAG_F11] * 1e-6, R[DIAG_F22] * 1e-6, fz * 1e-3,
+            (L[DIAG_Q] + R[DIAG_Q]) * 1e-3, L[DIAG_NPOINTS], R[DIAG_NPOINTS],
+            _second(L)[0] * 1e3, _second(L)[1] * 1e-3, _second(R)[0] * 1e3, _second(R)[1] * 1e-3,
         ]
         if not ok:
-            rows[i, 1:-1] = np.nan
+            rows[i, 1:] = np.nan
+            rows[i, _FZ] = fz * 1e-3
     conicity = equivalent_conicity(cm, amplitude)
     return Characterisation(COLUMNS, rows, status, conicity, amplitude, converged)
 

@@ -251,12 +251,10 @@ def _one_wheel(cm, side, ws, rail_row, speed, out_ws, out_rail_row, out_diag_row
             t0 = _search(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
         t1 = _NONE
         t2 = _NONE
-        r1 = math.nan
-        r2 = math.nan
     elif cm.geometry_mode == GEOMETRY_TABLE:
-        t0, t1, r1, t2, r2 = table_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
+        t0, t1, _, t2, _ = table_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
     else:
-        t0, t1, r1, t2, r2 = online_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
+        t0, t1, _, t2, _ = online_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
     status = t0[6]
     touching = _point(cm, side, ws, rail_row, speed, t0[0], t0[1], t0[2], t0[3], t0[4], t0[5], 0, out_ws,
                       out_rail_row, out_diag_row)

@@ -29,6 +29,9 @@ from vtsafety.contact.kernel import GEOMETRY_ONLINE, GEOMETRY_TABLE
 from vtsafety.contact.profiles import Profile, rail_gauge_point, rail_profile, wheel_profile
 from vtsafety.errors import ConfigError
 
+#: stride of the search that fills the contact table (profile nodes, 0.05 mm each)
+TABLE_STRIDE = 2
+
 #: the contact-geometry paths, by the scenario's name (contact.geometry)
 GEOMETRY_MODES = {"online": GEOMETRY_ONLINE, "table": GEOMETRY_TABLE}
 
@@ -248,7 +251,9 @@ def build_table(cm: ContactModel, shift=(-0.03, 0.03, 2.0e-4), roll=(-0.03, 0.03
     shifts = np.arange(shift[0], shift[1] + 0.5 * shift[2], shift[2])
     rolls = np.arange(roll[0], roll[1] + 0.5 * roll[2], roll[2])
     table = np.empty((2, 9, shifts.size, rolls.size))
-    online = cm._replace(geometry_mode=GEOMETRY_ONLINE)
+    # the table is built once: a fine walk (every second profile node) finds a separate valley as
+    # soon as it forms, so that its load fades in from zero (vtsafety.contact.points)
+    online = cm._replace(geometry_mode=GEOMETRY_ONLINE, coarse_stride=TABLE_STRIDE)
     kernel.fill_table(online, shifts, rolls, table)
     return cm._replace(
         geometry_mode=GEOMETRY_TABLE,

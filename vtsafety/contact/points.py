@@ -1,20 +1,26 @@
-"""Every separate contact point of a wheel: the local minima of the wheel-rail gap.
+"""Every separate contact point of a wheel: the valleys of the wheel-rail gap.
 
 Near the gauge corner the vertical gap between wheel and rail, as a function of the wheel
 profile abscissa u, has two (rarely three) separate valleys: the tread and the flange root or
 flange.  Under load both can overlap the rail at once (two-point contact); a single-point search
 takes only the deepest and jumps from one to the other.
 
-:func:`search_points` finds the global minimum of the gap over the wheel's coarse grid (as the
+:func:`online_points` finds the global minimum of the gap over the wheel's coarse grid (as the
 single-point search does), then walks outwards on each side of it and keeps, per side, the
-deepest coarse local minimum separated from the global one by a ridge at least
-:data:`PROMINENCE` high (the topographic prominence of the valley); each is refined like the
-single point (fine scan, parabolic vertex).  So at most :data:`MAX_POINTS` = 3 points in fixed
-slots: the deepest (slot 0, exactly the single-point search's result), and the deepest separate
-valley on either side of it (slot 1 towards smaller wheel abscissa, slot 2 towards larger).
+deepest coarse valley at least :data:`MIN_SEPARATION` away and separated from the global one by
+a ridge at least :data:`PROMINENCE` high; each is refined like the single point (fine scan,
+parabolic vertex).  So at most :data:`MAX_POINTS` = 3 points in fixed slots: the deepest (slot 0,
+exactly the single-point search's result), and the deepest separate valley on either side of it
+(slot 1 towards smaller wheel abscissa, slot 2 towards larger).  The contact table holds the
+three slots per node (filled with a finer walk), :func:`table_points` reads them.
 
-A secondary point is in contact when its own gap is negative: with the wheelset lowered so that
-the primary overlaps by ``delta``, the secondary overlaps when ``gap_2 - gap_1 < delta``.
+Load (vtsafety.contact.kernel): every slot point that overlaps the rail is a Hertz contact with
+its own approach, curvatures, ellipse and creep forces (the multi-Hertzian rule), also where the
+overlap regions of two valleys join; the wheel's force is their sum.  This keeps the force
+continuous where the deepest point moves from one valley to the other (both carry load before
+and after); where a valley first separates from its neighbour it enters with its overlap at
+that moment (on the default pair under 140 kN: below 0.8 kN of lateral force per 0.01 mm of
+shift; tests/test_contact_points.py), where the single-point balance has no solution.
 """
 
 from __future__ import annotations
@@ -26,8 +32,9 @@ from vtsafety.contact.geometry import (CONTACT_OK, N_SEARCH, S_GAP, S_PX, S_PY, 
                                        _trace, table_slot)
 
 MAX_POINTS = 3
-#: columns of :func:`search_points`' rows: those of the single-point search, then the ridge gap
-S_RIDGE = N_SEARCH
+#: columns of :func:`search_points`' rows: those of the single-point search, then the valley's
+#: depth below the ridge between it and the deepest point
+S_DEPTH = N_SEARCH
 POINT_COLUMNS = N_SEARCH + 1
 #: height of the ridge between two valleys of the gap for them to count as separate contacts [m];
 #: far above the interpolation ripple of the profiles (< 0.01 um), far below a Hertz approach
@@ -98,7 +105,8 @@ def separate(t, t0):
 @njit(refcount=False)
 def online_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """The three slots of :func:`search_points` as tuples (those of ``_search``; gap NaN where
-    a slot is empty) with the ridge gaps of slots 1 and 2: (t0, t1, ridge1, t2, ridge2)."""
+    a slot is empty) with the depths of slots 1 and 2 below their ridges: (t0, t1, depth1, t2,
+    depth2)."""
     cphi = math.cos(phi)
     sphi = math.sin(phi)
     cpsi = math.cos(psi)
@@ -137,17 +145,17 @@ def online_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
             continue
         if slot == 1:
             t1 = t
-            r1 = ridge
+            r1 = ridge - t[0]
         else:
             t2 = t
-            r2 = ridge
+            r2 = ridge - t[0]
     return t0, t1, r1, t2, r2
 
 
 @njit(refcount=False)
 def table_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """The three slots from the contact table (slot 0 exactly ``_table``'s point), as
-    :func:`online_points` (the ridge gaps NaN: the table path does not evaluate them)."""
+    :func:`online_points` (the depths NaN: the table path does not need them)."""
     t0 = table_slot(cm, side, 0, y, z, phi, psi, rail_y, rail_z, rail_phi)
     t1 = table_slot(cm, side, 1, y, z, phi, psi, rail_y, rail_z, rail_phi)
     t2 = table_slot(cm, side, 2, y, z, phi, psi, rail_y, rail_z, rail_phi)
@@ -178,8 +186,8 @@ def search_points(cm, side, y, z, phi, psi, rail_row, out):
     cm, side, y, z, phi, psi, rail_row
         As for :func:`vtsafety.contact.geometry.search_wheel`.
     out : float64[MAX_POINTS, POINT_COLUMNS]
-        <- one row per slot (S_GAP, S_UW, S_UR, S_PX, S_PY, S_PZ, S_STATUS, and S_RIDGE: the gap
-        at the top of the ridge between the slot's valley and the deepest point): row 0 the deepest
+        <- one row per slot (S_GAP, S_UW, S_UR, S_PX, S_PY, S_PZ, S_STATUS, and S_DEPTH: the
+        valley's depth below the top of the ridge between it and the deepest point): row 0 the deepest
         point (the single-point search's), row 1 the separate valley at smaller wheel abscissa
         u (towards the flange), row 2 the one at larger u (field side); NaN where a slot is
         empty.
@@ -193,9 +201,9 @@ def search_points(cm, side, y, z, phi, psi, rail_row, out):
     _put(out, 0, t0)
     _put(out, 1, t1)
     _put(out, 2, t2)
-    out[0, S_RIDGE] = math.nan
-    out[1, S_RIDGE] = r1
-    out[2, S_RIDGE] = r2
+    out[0, S_DEPTH] = math.nan
+    out[1, S_DEPTH] = r1
+    out[2, S_DEPTH] = r2
     return 1 + int(math.isfinite(t1[0])) + int(math.isfinite(t2[0]))
 
 
@@ -204,8 +212,9 @@ def fill_table(cm, shifts, rolls, table):
     """Fill the contact table: table[side, 3 slot + field, i, j] for shift i and relative roll j,
     at zero yaw and nominal relative height.
 
-    Fields per slot: 0 = vertical gap [m] (slots 1, 2: the gap at the top of the ridge between
-    the valley and the deepest point), 1 = wheel u, 2 = rail u [m]; NaN where the slot is empty
+    Fields per slot: 0 = vertical gap [m] (slots 1, 2: the valley's depth below the ridge between
+    it and the deepest point, which does not depend on the relative height), 1 = wheel u,
+    2 = rail u [m]; NaN where the slot is empty
     (slot 0 is always the deepest point; slots 1, 2 the separate valleys).
     """
     for s in range(2):
@@ -224,4 +233,4 @@ def fill_table(cm, shifts, rolls, table):
                 table[s, 8, i, j] = t2[2]
 
 
-__all__ = ["MAX_POINTS", "MIN_SEPARATION", "POINT_COLUMNS", "PROMINENCE", "S_RIDGE", "fill_table", "online_points", "search_points", "separate", "table_points"]
+__all__ = ["MAX_POINTS", "MIN_SEPARATION", "POINT_COLUMNS", "PROMINENCE", "S_DEPTH", "fill_table", "online_points", "search_points", "separate", "table_points"]
