@@ -153,7 +153,7 @@ def test_the_loaded_balance_converges_through_flange_contact_and_the_forces_stay
 def test_the_wheelset_force_is_the_sum_over_every_point():
     from vtsafety.contact.characterise import _loaded
 
-    cm = study.contact_model(scenario_from_text(""))
+    cm = study.contact_model(scenario_from_text("contact: {points: multi}\n"))
     _, phi, d, ok, fz = _loaded(cm, 9.0e-3, 140e3)  # on the flange, two points on the left wheel
     assert ok and d[0, K.DIAG_NPOINTS] == 2
     per_point = sum(d[w, o + K.DIAG_P] for w in range(2)

@@ -23,6 +23,14 @@ def _cant(text: str) -> float:
         raise ConfigError(f"--cant: cannot read {text!r} (use e.g. 1/40, 0.025 or 0)") from None
 
 
+def _points(text: str) -> bool:
+    from vtsafety.errors import ConfigError
+
+    if text not in ("single", "multi"):
+        raise ConfigError(f"--points must be single or multi, not {text!r}")
+    return text == "multi"
+
+
 @handle_errors
 def contact(
     wheel: Annotated[Optional[str], typer.Option("--wheel", help="Wheel profile: S1002CN, S1002, cone:1/40 or a file (.csv, .prw) [default: scenario or S1002CN].")] = None,
@@ -36,6 +44,7 @@ def contact(
     cant: Annotated[Optional[str], typer.Option("--cant", help="Rail cant as a slope: 1/40, 1/20, 0 (0 for an already canted profile file).")] = None,
     axle_load: Annotated[Optional[float], typer.Option("--axle-load", help="Axle load for the Hertz ellipse and normal forces [kN] (default: scenario weight share or 140).")] = None,
     friction: Annotated[Optional[float], typer.Option("--friction", help="Friction coefficient [-].")] = None,
+    points: Annotated[Optional[str], typer.Option("--points", help="Contact points per wheel: single (the deepest) or multi (every separate valley of the gap; experimental) [default: scenario or single].")] = None,
     y_max: Annotated[float, typer.Option("--y-max", help="Largest lateral displacement of the sweep [mm].", min=0.1, max=30.0)] = 10.0,
     step: Annotated[float, typer.Option("--step", help="Step of the sweep [mm].", min=0.01, max=5.0)] = 0.5,
     amplitude: Annotated[float, typer.Option("--amplitude", help="Amplitude for the equivalent conicity [mm].", min=0.1, max=15.0)] = 3.0,
@@ -55,7 +64,7 @@ def contact(
     settings = {
         "wheel": "S1002CN", "rail": "CHN60", "gauge": 1.435, "gauge_depth": 0.016,
         "back_to_back": 1.353, "r0": 0.43, "cant": 1.0 / 40.0, "axle_load": 140e3, "friction": 0.3,
-        "young_modulus": 2.059e11, "poisson": 0.3, "normal_model": 0, "creep_model": 0,
+        "young_modulus": 2.059e11, "poisson": 0.3, "normal_model": 0, "creep_model": 0, "multi_point": False,
     }
     if scenario is not None:
         from vtsafety.config import load_scenario
@@ -83,6 +92,7 @@ def contact(
         "cant": None if cant is None else _cant(cant),
         "axle_load": None if axle_load is None else axle_load * 1e3,
         "friction": friction,
+        "multi_point": None if points is None else _points(points),
     }
     settings.update({k: v for k, v in overrides.items() if v is not None})
     if not settings["axle_load"] > 0:
@@ -92,7 +102,7 @@ def contact(
         rolling_radius=settings["r0"], rail_cant=settings["cant"], track_gauge=settings["gauge"],
         gauge_depth=settings["gauge_depth"], back_to_back=settings["back_to_back"],
         flange_back_position=flange_back * 1e-3, normal_model=settings["normal_model"],
-        creep_model=settings["creep_model"], multi_point=settings.get("multi_point", True),
+        creep_model=settings["creep_model"], multi_point=settings["multi_point"],
     )
     err_console.print("building the contact model (first run compiles, ~1 min) ...", markup=False)
     cm = build_contact_model(settings["wheel"], settings["rail"], params)

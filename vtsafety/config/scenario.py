@@ -343,9 +343,10 @@ class Contact(Section):
     normal_model: Literal["hertz", "hertz_fit"] = Field("hertz", description="Normal contact: elliptic-integral Hertz, or the paper's F1/F2 fit (eq. 33) [-]")
     creep_model: Literal["kalker_table", "kalker_fit"] = Field("kalker_table", description="Kalker coefficients: Table E.3 interpolation, or the paper's fit (eq. 39) [-]")
     geometry: Literal["table", "online"] = Field("table", description="Contact geometry: precomputed table fast path, or online search every step [-]")
-    points: Literal["multi", "single"] = Field(
-        "multi", description="Contact points per wheel: multi = every separate valley of the wheel-rail gap carries "
-                             "load (tread and flange at once), single = the deepest point only [-]")
+    points: Literal["single", "multi"] = Field(
+        "single", description="Contact points per wheel: single = the deepest point; multi = every separate valley "
+                              "of the wheel-rail gap carries load (tread and flange at once; experimental: a valley "
+                              "forming inside a loaded patch enters with its full overlap) [-]")
 
     @field_validator("wheel_profile")
     @classmethod

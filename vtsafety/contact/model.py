@@ -94,7 +94,7 @@ class ContactParams(NamedTuple):
     normal_model: int = hertz.NORMAL_HERTZ
     creep_model: int = creep.CREEP_KALKER
     geometry_mode: int = GEOMETRY_ONLINE
-    multi_point: bool = True
+    multi_point: bool = False
 
 
 class ContactModel(NamedTuple):
