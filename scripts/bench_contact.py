@@ -1,8 +1,10 @@
 """Benchmark: full wheelset contact evaluations (geometry + normal + tangential) per second.
 
 Calls ``wheelset_contact`` from a jitted loop, one core, with a slowly varying wheelset state
-(lateral shift sweeping +/- 5 mm, yaw +/- 2 mrad) so that the search does real work.  Compilation
-is done before timing.  Usage: ``python scripts/bench_contact.py [--json] [--n N]``.
+(lateral shift sweeping +/- ``--amplitude`` mm, default 5 (into the tread-to-flange-root region
+of the default pair), yaw +/- 2 mrad) so that the search does real work, for the single-point
+and the multi-point contact.  Compilation is done before timing.
+Usage: ``python scripts/bench_contact.py [--json] [--n N] [--amplitude MM]``.
 """
 
 from __future__ import annotations
@@ -25,13 +27,13 @@ from vtsafety.contact import (
 
 
 @njit
-def _loop(cm, n, speed, out_ws, out_rail, out_diag):
+def _loop(cm, n, speed, amplitude, out_ws, out_rail, out_diag):
     ws = np.zeros(9)
     rail = np.zeros((2, 6))
     acc = 0.0
     for k in range(n):
         t = k / n
-        ws[0] = 0.005 * np.sin(2 * np.pi * 7.0 * t)
+        ws[0] = amplitude * np.sin(2 * np.pi * 7.0 * t)
         ws[1] = -8.0e-5
         ws[3] = 0.002 * np.cos(2 * np.pi * 7.0 * t)
         ws[4] = 0.01
@@ -44,22 +46,26 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print one JSON line")
     ap.add_argument("--n", type=int, default=200_000, help="evaluations per mode")
+    ap.add_argument("--amplitude", type=float, default=5.0, help="lateral sweep amplitude [mm]")
     args = ap.parse_args()
+    amp = args.amplitude * 1e-3
     out_ws, out_rail, out_diag = np.zeros(6), np.zeros((2, 4)), np.zeros((2, N_DIAG))
     result = {}
-    for label, mode in (("table", GEOMETRY_TABLE), ("online", GEOMETRY_ONLINE)):
+    cases = [(f"{g}/{p}", mode, p == "multi") for g, mode in (("table", GEOMETRY_TABLE), ("online", GEOMETRY_ONLINE))
+             for p in ("single", "multi")]
+    for label, mode, multi in cases:
         t0 = time.perf_counter()
-        cm = build_contact_model("S1002CN", "CHN60", ContactParams(geometry_mode=mode))
+        cm = build_contact_model("S1002CN", "CHN60", ContactParams(geometry_mode=mode, multi_point=multi))
         build_s = time.perf_counter() - t0
-        _loop(cm, 10, 97.2, out_ws, out_rail, out_diag)  # compile (not timed)
+        _loop(cm, 10, 97.2, amp, out_ws, out_rail, out_diag)  # compile (not timed)
         n = args.n if mode == GEOMETRY_TABLE else max(args.n // 5, 1000)
         t0 = time.perf_counter()
-        _loop(cm, n, 97.2, out_ws, out_rail, out_diag)
+        _loop(cm, n, 97.2, amp, out_ws, out_rail, out_diag)
         dt = time.perf_counter() - t0
         result[label] = {"evaluations_per_s": n / dt, "us_per_evaluation": 1e6 * dt / n,
                          "model_build_s": build_s}
         if not args.json:
-            print(f"{label:7s}: {n / dt:12,.0f} wheelset evaluations/s  ({1e6 * dt / n:6.2f} us each; "
+            print(f"{label:13s}: {n / dt:12,.0f} wheelset evaluations/s  ({1e6 * dt / n:6.2f} us each; "
                   f"model build {build_s:.2f} s incl. compilation)")
     if args.json:
         print(json.dumps({"benchmark": "contact", **result}))
