@@ -120,37 +120,53 @@ def _gap_at(cm, side, py, pz, ry, rz, crp, srp):
     return qz - zr, ur, True
 
 
+@njit(inline="always")
+def _frame(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
+    """The wheel's and rail's pose as the trace and gap functions take it:
+    (yc, zc, cos phi, sin phi, cos psi, sin psi, rr, rail y, rail z, cos rail roll, sin rail roll)."""
+    cphi = math.cos(phi)
+    sphi = math.sin(phi)
+    cpsi = math.cos(psi)
+    spsi = math.sin(psi)
+    rr = math.sqrt(cpsi * cpsi + sphi * sphi * spsi * spsi)
+    return (y, cm.z0 + z, cphi, sphi, cpsi, spsi, rr, side * cm.rail_y0 + rail_y, rail_z, math.cos(rail_phi),
+            math.sin(rail_phi))
+
+
+@njit(inline="always")
+def _coarse_gap(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
+    """Vertical gap at wheel profile node ``i``."""
+    u = cm.wheel_u0 + i * cm.wheel_du
+    px, py, pz = _trace(cm, side, u, cm.wheel_h[i], cm.wheel_dh[i], yc, zc, cphi, sphi, cpsi, spsi, rr)
+    g, ur, inside = _gap_at(cm, side, py, pz, ry, rz, crp, srp)
+    return g
+
+
+@njit(refcount=False)
+def _coarse_min(cm, side, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
+    """Node of the smallest gap on the coarse grid (every ``coarse_stride``-th profile node)."""
+    n = cm.wheel_h.shape[0]
+    best = 1.0e300
+    ibest = 0
+    i = 0
+    while i < n:
+        g = _coarse_gap(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+        if g < best:
+            best = g
+            ibest = i
+        i += cm.coarse_stride
+    return ibest
+
+
 @njit(refcount=False)
 def _search(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """Online contact search for one wheel; tuple (gap, u_w, u_r, px, py, pz, status).
 
     See :func:`search_wheel` for the arguments (the rail row unpacked).
     """
-    cphi = math.cos(phi)
-    sphi = math.sin(phi)
-    cpsi = math.cos(psi)
-    spsi = math.sin(psi)
-    rr = math.sqrt(cpsi * cpsi + sphi * sphi * spsi * spsi)
-    yc = y
-    zc = cm.z0 + z
-    ry = side * cm.rail_y0 + rail_y
-    rz = rail_z
-    crp = math.cos(rail_phi)
-    srp = math.sin(rail_phi)
-    n = cm.wheel_h.shape[0]
-    stride = cm.coarse_stride
-    # global coarse scan
-    best = 1.0e300
-    ibest = 0
-    i = 0
-    while i < n:
-        u = cm.wheel_u0 + i * cm.wheel_du
-        px, py, pz = _trace(cm, side, u, cm.wheel_h[i], cm.wheel_dh[i], yc, zc, cphi, sphi, cpsi, spsi, rr)
-        g, ur, inside = _gap_at(cm, side, py, pz, ry, rz, crp, srp)
-        if g < best:
-            best = g
-            ibest = i
-        i += stride
+    yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp = _frame(cm, side, y, z, phi, psi, rail_y, rail_z,
+                                                                  rail_phi)
+    ibest = _coarse_min(cm, side, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
     return _refine(cm, side, ibest, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
 
 
@@ -320,13 +336,7 @@ def table_slot(cm, side, slot, y, z, phi, psi, rail_y, rail_z, rail_phi):
     u10 = tab[s, fu, i + 1, j]
     u01 = tab[s, fu, i, j + 1]
     u11 = tab[s, fu, i + 1, j + 1]
-    cphi = math.cos(phi)
-    sphi = math.sin(phi)
-    cpsi = math.cos(psi)
-    spsi = math.sin(psi)
-    rr = math.sqrt(cpsi * cpsi + sphi * sphi * spsi * spsi)
-    yc = y
-    zc = cm.z0 + z
+    yc, zc, cphi, sphi, cpsi, spsi, rr, _, _, _, _ = _frame(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi)
     if math.isfinite(u00) and math.isfinite(u10) and math.isfinite(u01) and math.isfinite(u11):
         ubl = (1.0 - fx) * (1.0 - fy) * u00 + fx * (1.0 - fy) * u10 + (1.0 - fx) * fy * u01 + fx * fy * u11
         best_g, best_ur, best_px, best_py, best_pz, inside = _candidate(

@@ -28,8 +28,8 @@ from __future__ import annotations
 import math
 
 from vtsafety._jit import njit
-from vtsafety.contact.geometry import (CONTACT_OK, N_SEARCH, S_GAP, S_PX, S_PY, S_PZ, S_STATUS, S_UR, S_UW, _gap_at, _refine,
-                                       _trace, table_slot)
+from vtsafety.contact.geometry import (CONTACT_OK, N_SEARCH, S_GAP, S_PX, S_PY, S_PZ, S_STATUS, S_UR, S_UW,
+                                       _coarse_gap, _coarse_min, _frame, _refine, table_slot)
 
 MAX_POINTS = 3
 #: columns of :func:`search_points`' rows: those of the single-point search, then the valley's
@@ -44,14 +44,6 @@ PROMINENCE = 1.0e-6
 #: contacts [m]: closer valleys lie under one contact patch (its lateral semi-axis is 3-7 mm),
 #: where two Hertz ellipses would count the same overlap twice
 MIN_SEPARATION = 1.0e-3
-
-
-@njit(inline="always")
-def _coarse_gap(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
-    u = cm.wheel_u0 + i * cm.wheel_du
-    px, py, pz = _trace(cm, side, u, cm.wheel_h[i], cm.wheel_dh[i], yc, zc, cphi, sphi, cpsi, spsi, rr)
-    g, ur, inside = _gap_at(cm, side, py, pz, ry, rz, crp, srp)
-    return g
 
 
 @njit(refcount=False)
@@ -107,28 +99,9 @@ def online_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """The three slots of :func:`search_points` as tuples (those of ``_search``; gap NaN where
     a slot is empty) with the depths of slots 1 and 2 below their ridges: (t0, t1, depth1, t2,
     depth2)."""
-    cphi = math.cos(phi)
-    sphi = math.sin(phi)
-    cpsi = math.cos(psi)
-    spsi = math.sin(psi)
-    rr = math.sqrt(cpsi * cpsi + sphi * sphi * spsi * spsi)
-    yc = y
-    zc = cm.z0 + z
-    ry = side * cm.rail_y0 + rail_y
-    rz = rail_z
-    crp = math.cos(rail_phi)
-    srp = math.sin(rail_phi)
-    n = cm.wheel_h.shape[0]
-    stride = cm.coarse_stride
-    best = 1.0e300
-    i1 = 0
-    i = 0
-    while i < n:
-        g = _coarse_gap(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
-        if g < best:
-            best = g
-            i1 = i
-        i += stride
+    yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp = _frame(cm, side, y, z, phi, psi, rail_y, rail_z,
+                                                                  rail_phi)
+    i1 = _coarse_min(cm, side, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
     t0 = _refine(cm, side, i1, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
     t1 = _NONE
     t2 = _NONE
