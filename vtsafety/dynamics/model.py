@@ -309,7 +309,8 @@ def _residual(model, kp, rails, X, out, loads):
 def _vehicle_equilibrium(model, kp0, rails, X, tol, max_iter):
     veh = model.vehicle
     weight = -float(np.sum(veh.gravity))
-    free = np.array([i for i in range(N_DOF) if not (i >= DOF_WS and i % DOF_PER_BODY == DPITCH)])  # wheel spin free
+    # every DOF but the wheelsets' spin (pitch), which has no static stiffness
+    free = np.array([i for i in range(N_DOF) if not (i >= DOF_WS and i % DOF_PER_BODY == DPITCH)])
     loads = np.zeros((N_WHEELSET, 2, 4))
     R = np.zeros(N_DOF)
     diag = _residual(model, kp0, rails, X, R, loads)
