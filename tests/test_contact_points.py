@@ -17,7 +17,7 @@ from scipy.signal import find_peaks
 from vtsafety import study
 from vtsafety.config import scenario_from_text
 from vtsafety.contact import kernel as K
-from vtsafety.contact.points import MAX_POINTS, MIN_SEPARATION, POINT_COLUMNS, PROMINENCE, search_points
+from vtsafety.contact.points import MAX_POINTS, MIN_SEPARATION, PROMINENCE, search_points
 
 SHIFTS = np.arange(0.0, 12.0e-3, 0.01e-3)  # 0.01 mm steps over the tread and the flange
 
@@ -49,7 +49,7 @@ def _brute(cm, y):
 
 def _search(cm, y):
     """The search's points, deepest first (slot 0 is the deepest by construction)."""
-    out = np.empty((MAX_POINTS, POINT_COLUMNS))
+    out = np.empty((MAX_POINTS, K.N_SEARCH))
     n = search_points(cm, 1, y, 0.0, 0.0, 0.0, np.zeros(6), out)
     rows = out[np.isfinite(out[:, K.S_GAP])]
     assert rows.shape[0] == n and rows[0, K.S_GAP] == out[0, K.S_GAP]
@@ -183,5 +183,6 @@ def test_characterisation_lists_the_points_per_wheel():
     assert multi[0, k("points_left")] == 1 and multi[1, k("points_left")] == 2
     assert multi[1, k("N2_left")] > 1.0 and multi[1, k("yw2_left")] < -10.0  # on the flange [kN, mm]
     assert np.all(single[:, k("points_left")] == 1) and np.all(single[:, k("N2_left")] == 0.0)
-    # the flange's lateral force at 9 mm, with its second point: a few kN apart from one point
-    assert multi[1, k("H")] != single[1, k("H")]
+    # at 9 mm the second point (flange root, -17.5 mm on the profile) carries 42.9 kN normal force:
+    # H -16.0 kN against -26.1 kN with one point
+    assert abs(multi[1, k("H")]) < abs(single[1, k("H")]) - 5.0

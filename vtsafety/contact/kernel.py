@@ -252,9 +252,9 @@ def _one_wheel(cm, side, ws, rail_row, speed, out_ws, out_rail_row, out_diag_row
         t1 = _NONE
         t2 = _NONE
     elif cm.geometry_mode == GEOMETRY_TABLE:
-        t0, t1, _, t2, _ = table_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
+        t0, t1, t2 = table_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
     else:
-        t0, t1, _, t2, _ = online_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
+        t0, t1, t2 = online_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
     status = t0[6]
     touching = _point(cm, side, ws, rail_row, speed, t0[0], t0[1], t0[2], t0[3], t0[4], t0[5], 0, out_ws,
                       out_rail_row, out_diag_row)
@@ -266,7 +266,7 @@ def _one_wheel(cm, side, ws, rail_row, speed, out_ws, out_rail_row, out_diag_row
     n = 1
     for slot in range(1, 3):
         t = t1 if slot == 1 else t2
-        if not separate(t, t0):
+        if not separate(t):
             continue  # an empty slot, a valley not overlapping or at a profile edge
         o = DIAG_SECONDARY + (slot - 1) * N_POINT_DIAG
         if _point(cm, side, ws, rail_row, speed, t[0], t[1], t[2], t[3], t[4], t[5], o, out_ws, out_rail_row,

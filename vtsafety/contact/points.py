@@ -28,14 +28,10 @@ from __future__ import annotations
 import math
 
 from vtsafety._jit import njit
-from vtsafety.contact.geometry import (CONTACT_OK, N_SEARCH, S_GAP, S_PX, S_PY, S_PZ, S_STATUS, S_UR, S_UW,
+from vtsafety.contact.geometry import (CONTACT_OK, S_GAP, S_PX, S_PY, S_PZ, S_STATUS, S_UR, S_UW,
                                        _coarse_gap, _coarse_min, _frame, _refine, table_slot)
 
 MAX_POINTS = 3
-#: columns of :func:`search_points`' rows: those of the single-point search, then the valley's
-#: depth below the ridge between it and the deepest point
-S_DEPTH = N_SEARCH
-POINT_COLUMNS = N_SEARCH + 1
 #: height of the ridge between two valleys of the gap for them to count as separate contacts [m];
 #: far above the interpolation ripple of the profiles (< 0.01 um), far below a Hertz approach
 #: (~0.1 mm under a wheel load)
@@ -49,16 +45,15 @@ MIN_SEPARATION = 1.0e-3
 @njit(refcount=False)
 def _side_valley(cm, side, i1, direction, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
     """Coarse node of the deepest separate valley beside the global minimum at ``i1`` in
-    ``direction`` (+1: larger u), or -1; and the gap at the top of the ridge between them."""
+    ``direction`` (+1: larger u), or -1."""
     n = cm.wheel_h.shape[0]
     stride = cm.coarse_stride
     ridge = -1.0e300
     best = 1.0e300
     ibest = -1
-    ridge_best = math.nan
     j = i1 + direction * stride
     if not 0 <= j < n:
-        return -1, ridge_best
+        return -1
     g_prev = _coarse_gap(cm, side, i1, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
     g = _coarse_gap(cm, side, j, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
     while True:
@@ -72,13 +67,12 @@ def _side_valley(cm, side, i1, direction, yc, zc, cphi, sphi, cpsi, spsi, rr, ry
                 and abs(j - i1) * cm.wheel_du >= MIN_SEPARATION):
             best = g
             ibest = j
-            ridge_best = ridge
         if g > ridge:
             ridge = g
         g_prev = g
         g = g_next
         j = k
-    return ibest, ridge_best
+    return ibest
 
 
 #: an empty slot
@@ -86,30 +80,27 @@ _NONE = (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, CONTACT_OK)
 
 
 @njit(inline="always")
-def separate(t, t0):
-    """True when slot point ``t`` carries load of its own: it overlaps the rail (gap < 0), lies
-    inside the profiles, and at least MIN_SEPARATION from the deepest point ``t0`` (the
-    multi-Hertzian rule: every separate valley of the gap is a Hertz contact with its own
+def separate(t):
+    """True when slot point ``t`` (a separate valley: online_points and table_points keep only
+    those) carries load of its own: it overlaps the rail (gap < 0) and lies inside the profiles
+    (the multi-Hertzian rule: every separate valley of the gap is a Hertz contact with its own
     approach, also where the overlap regions of two valleys join)."""
-    return t[0] < 0.0 and t[6] == CONTACT_OK and abs(t[1] - t0[1]) >= MIN_SEPARATION
+    return t[0] < 0.0 and t[6] == CONTACT_OK
 
 
 @njit(refcount=False)
 def online_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """The three slots of :func:`search_points` as tuples (those of ``_search``; gap NaN where
-    a slot is empty) with the depths of slots 1 and 2 below their ridges: (t0, t1, depth1, t2,
-    depth2)."""
+    a slot is empty): (t0, t1, t2)."""
     yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp = _frame(cm, side, y, z, phi, psi, rail_y, rail_z,
                                                                   rail_phi)
     i1 = _coarse_min(cm, side, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
     t0 = _refine(cm, side, i1, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
     t1 = _NONE
     t2 = _NONE
-    r1 = math.nan
-    r2 = math.nan
     for slot in range(1, 3):
         direction = -1 if slot == 1 else 1
-        j, ridge = _side_valley(cm, side, i1, direction, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+        j = _side_valley(cm, side, i1, direction, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
         if j < 0:
             continue
         t = _refine(cm, side, j, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
@@ -118,17 +109,15 @@ def online_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
             continue
         if slot == 1:
             t1 = t
-            r1 = ridge - t[0]
         else:
             t2 = t
-            r2 = ridge - t[0]
-    return t0, t1, r1, t2, r2
+    return t0, t1, t2
 
 
 @njit(refcount=False)
 def table_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """The three slots from the contact table (slot 0 exactly ``_table``'s point), as
-    :func:`online_points` (the depths NaN: the table path does not need them)."""
+    :func:`online_points`."""
     t0 = table_slot(cm, side, 0, y, z, phi, psi, rail_y, rail_z, rail_phi)
     t1 = table_slot(cm, side, 1, y, z, phi, psi, rail_y, rail_z, rail_phi)
     t2 = table_slot(cm, side, 2, y, z, phi, psi, rail_y, rail_z, rail_phi)
@@ -136,7 +125,7 @@ def table_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
         t1 = _NONE
     if abs(t2[1] - t0[1]) < MIN_SEPARATION:
         t2 = _NONE
-    return t0, t1, math.nan, t2, math.nan
+    return t0, t1, t2
 
 
 @njit(refcount=False)
@@ -158,9 +147,8 @@ def search_points(cm, side, y, z, phi, psi, rail_row, out):
     ----------
     cm, side, y, z, phi, psi, rail_row
         As for :func:`vtsafety.contact.geometry.search_wheel`.
-    out : float64[MAX_POINTS, POINT_COLUMNS]
-        <- one row per slot (S_GAP, S_UW, S_UR, S_PX, S_PY, S_PZ, S_STATUS, and S_DEPTH: the
-        valley's depth below the top of the ridge between it and the deepest point): row 0 the deepest
+    out : float64[MAX_POINTS, N_SEARCH]
+        <- one row per slot (S_GAP, S_UW, S_UR, S_PX, S_PY, S_PZ, S_STATUS): row 0 the deepest
         point (the single-point search's), row 1 the separate valley at smaller wheel abscissa
         u (towards the flange), row 2 the one at larger u (field side); NaN where a slot is
         empty.
@@ -170,13 +158,10 @@ def search_points(cm, side, y, z, phi, psi, rail_row, out):
     int
         Number of points (1 to MAX_POINTS).
     """
-    t0, t1, r1, t2, r2 = online_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
+    t0, t1, t2 = online_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
     _put(out, 0, t0)
     _put(out, 1, t1)
     _put(out, 2, t2)
-    out[0, S_DEPTH] = math.nan
-    out[1, S_DEPTH] = r1
-    out[2, S_DEPTH] = r2
     return 1 + int(math.isfinite(t1[0])) + int(math.isfinite(t2[0]))
 
 
@@ -185,25 +170,24 @@ def fill_table(cm, shifts, rolls, table):
     """Fill the contact table: table[side, 3 slot + field, i, j] for shift i and relative roll j,
     at zero yaw and nominal relative height.
 
-    Fields per slot: 0 = vertical gap [m] (slots 1, 2: the valley's depth below the ridge between
-    it and the deepest point, which does not depend on the relative height), 1 = wheel u,
-    2 = rail u [m]; NaN where the slot is empty
-    (slot 0 is always the deepest point; slots 1, 2 the separate valleys).
+    Fields per slot: 0 = vertical gap [m], 1 = wheel u, 2 = rail u [m]; NaN where the slot is
+    empty (slot 0 is always the deepest point; slots 1, 2 the separate valleys).
     """
     for s in range(2):
         side = 1 if s == 0 else -1
         for i in range(shifts.shape[0]):
             for j in range(rolls.shape[0]):
-                t0, t1, r1, t2, r2 = online_points(cm, side, shifts[i], 0.0, rolls[j], 0.0, 0.0, 0.0, 0.0)
+                t0, t1, t2 = online_points(cm, side, shifts[i], 0.0, rolls[j], 0.0, 0.0, 0.0, 0.0)
                 table[s, 0, i, j] = t0[0]
                 table[s, 1, i, j] = t0[1]
                 table[s, 2, i, j] = t0[2]
-                table[s, 3, i, j] = r1
+                table[s, 3, i, j] = t1[0]
                 table[s, 4, i, j] = t1[1]
                 table[s, 5, i, j] = t1[2]
-                table[s, 6, i, j] = r2
+                table[s, 6, i, j] = t2[0]
                 table[s, 7, i, j] = t2[1]
                 table[s, 8, i, j] = t2[2]
 
 
-__all__ = ["MAX_POINTS", "MIN_SEPARATION", "POINT_COLUMNS", "PROMINENCE", "S_DEPTH", "fill_table", "online_points", "search_points", "separate", "table_points"]
+__all__ = ["MAX_POINTS", "MIN_SEPARATION", "PROMINENCE", "fill_table", "online_points", "search_points", "separate",
+           "table_points"]
