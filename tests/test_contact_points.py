@@ -133,21 +133,118 @@ def _loaded_sweep(points, shifts):
 def test_the_loaded_balance_converges_through_flange_contact_and_the_forces_stay_continuous():
     """A wheelset carrying 140 kN at rest, shifted 0 to 9.9 mm in 0.01 mm steps (default pair,
     table path): with every separate point carrying load the vertical and roll balance is met at
-    every shift, and up to 9.5 mm the left wheel load changes by less than 1.5 % of the static
-    wheel load per step and the lateral force by less than 3 % (measured: 0.70 kN and 1.6 kN,
-    where the deepest point moves from the tread to the flange root at 4.3 mm).  With the deepest
-    point only the balance has no solution at that jump (4.27 and 4.28 mm)."""
+    every shift, and up to 9.5 mm neither the left wheel load nor the lateral force changes by
+    more than the local slope of the flange contact gives per step (measured: at most 0.13 kN
+    and 0.41 kN, both at 9.44 mm on the flange; before a valley's approach was weighted by its
+    prominence (points.approach_weight) a valley born inside the loaded patch made steps of
+    0.70 kN and 1.57 kN at 4.6 mm).  With the deepest point only the balance has no solution at
+    the tread-to-flange-root jump (4.27 and 4.28 mm)."""
     shifts = np.arange(0.0, 9.9001e-3, 0.01e-3)
     ok, p_left, h = _loaded_sweep("multi", shifts)
     assert ok.all(), f"unconverged at {np.round(shifts[~ok] * 1e3, 2)} mm"
-    step = 0.015 * 70e3
     # beyond 9.5 mm the flange angle steepens (28 to 40 degrees by 9.9 mm) and the load rises
-    # by up to 1.6 kN and H by 5.4 kN per step, with or without the multi-point model
+    # by up to 1.6 kN and H by 5.4 kN per step, with or without the multi-point model; below it
+    # twice the largest measured step bounds the smooth variation and fails on a jump like the
+    # 0.70 / 1.57 kN of an unweighted valley birth
     upto = shifts[:-1] < 9.5e-3
-    assert np.max(np.abs(np.diff(p_left))[upto]) < step
-    assert np.max(np.abs(np.diff(h))[upto]) < 2 * step
+    assert np.max(np.abs(np.diff(p_left))[upto]) < 0.25e3
+    assert np.max(np.abs(np.diff(h))[upto]) < 0.8e3
     ok1, _, _ = _loaded_sweep("single", shifts[(shifts > 4.0e-3) & (shifts < 4.6e-3)])
     assert not ok1.all()
+
+
+def test_the_approach_weight_is_continuous_at_birth_parting_and_the_swap_of_the_deepest_point():
+    from vtsafety.contact.points import approach_weight
+
+    g0, ridge = -0.10e-3, -0.04e-3
+    # a valley born at the ridge level carries nothing; one whose overlap region has parted from
+    # the deepest one's (ridge above the rail) carries its full approach
+    assert approach_weight(g0, ridge, ridge) == 0.0
+    assert approach_weight(g0, -0.05e-3, 0.0) == 1.0
+    assert approach_weight(g0, -0.05e-3, 1.0e-6) == 1.0
+    # towards the parting the weight tends to 1 (p_k / -ridge), towards equal depths as well
+    # (p_k / p_0): no step where the roles of the points or the regime change
+    assert approach_weight(g0, -0.05e-3, -1.0e-9) == pytest.approx(1.0)
+    assert approach_weight(g0, g0 + 1.0e-12, ridge) == pytest.approx(1.0, abs=1e-7)
+    assert approach_weight(g0, g0, ridge) == 1.0
+    # in between: monotone in the valley's depth, within [0, 1]
+    gk = np.linspace(ridge, g0, 201)
+    w = np.array([approach_weight(g0, g, ridge) for g in gk])
+    assert np.all(np.diff(w) >= 0.0) and w[0] == 0.0 and w[-1] == 1.0
+    # no ridge found (NaN): the plain multi-Hertzian rule
+    assert approach_weight(g0, -0.05e-3, np.nan) == 1.0
+
+
+# --- closed form: a wheel of two cones on a circular rail head ---------------------------------
+# The wheel's tread is a 1:40 cone, inboard of the kink at u = -15.8 mm a 0.2 cone; the rail head a
+# circle of radius R = 0.1 m, no cant.  Each cone touches the circle where the circle's slope is
+# the cone's: two separate contacts 17 mm apart on the rail, the kink between them a ridge of the
+# gap.  For a straight line z = m v + c over the circle z = sqrt(R^2 - v^2) - R the vertical gap is
+# c + R - R sqrt(1 + m^2) at v = -m R / sqrt(1 + m^2) and the normal approach is minus that times
+# cos(atan m); the Hertz curvature half-sums are cos(gamma) / (2 r) along the rolling direction
+# (the cone, Meusnier) and 1 / (2 R) across (the rail, the cone being straight).
+TAPER_TREAD, TAPER_INNER, KINK, R_HEAD = 1.0 / 40.0, 0.2, -15.8e-3, 0.1
+
+
+def _two_cone_model(geometry):
+    from vtsafety.contact.model import GEOMETRY_MODES, ContactParams, build_contact_model
+    from vtsafety.contact.profiles import Profile, resample
+
+    u = np.linspace(-0.045, 0.065, 2201)
+    h = np.where(u >= KINK, -TAPER_TREAD * u, -TAPER_TREAD * KINK - TAPER_INNER * (u - KINK))
+    pts = np.column_stack([u, h])
+    wheel = Profile("two cones", "wheel", pts, resample(pts), "tests")
+    # the circle's head is 36 mm wide: its gauge point is taken 3 mm below the crown
+    params = ContactParams(rail_cant=0.0, gauge_depth=3.0e-3, multi_point=True,
+                           geometry_mode=GEOMETRY_MODES[geometry])
+    return build_contact_model(wheel, f"circle:{R_HEAD}", params)
+
+
+def _two_cone_reference(cm, y, z):
+    """(wheel u, normal approach, normal force, contact angle) of each cone's contact, left wheel."""
+    from test_contact_hertz import _independent
+
+    d = y + cm.b - cm.rail_y0  # rail abscissa of wheel u = 0
+    out = []
+    for m, c, h_at in ((TAPER_TREAD, cm.z0 + z - cm.r0 - TAPER_TREAD * d, lambda u: -TAPER_TREAD * u),
+                       (TAPER_INNER, cm.z0 + z - cm.r0 + TAPER_TREAD * KINK - TAPER_INNER * (d + KINK),
+                        lambda u: -TAPER_TREAD * KINK - TAPER_INNER * (u - KINK))):
+        gap = c + R_HEAD - R_HEAD * np.hypot(1.0, m)
+        u = -m * R_HEAD / np.hypot(1.0, m) - d
+        approach = -gap / np.hypot(1.0, m)
+        curv_roll = 0.5 / np.hypot(1.0, m) / (cm.r0 + h_at(u))
+        force = _independent(curv_roll, 0.5 / R_HEAD, approach)[0]
+        out.append((u, approach, force, np.arctan(m)))
+    return out
+
+
+@pytest.mark.parametrize("geometry", ["online", "table"])
+@pytest.mark.parametrize("y, z", [(0.0, -0.05e-3), (0.2e-3, -0.08e-3), (0.6e-3, -0.10e-3)])
+def test_two_cones_on_a_circular_head_give_each_point_its_hertz_force(geometry, y, z):
+    cm = _two_cone_model(geometry)
+    ws = np.zeros(9)
+    ws[0], ws[1] = y, z
+    out_ws, out_rail, d = np.zeros(6), np.zeros((2, 4)), np.zeros((2, K.N_DIAG))
+    assert K.wheelset_contact(cm, ws, np.zeros((2, 6)), 0.0, out_ws, out_rail, d) == K.CONTACT_OK
+    assert d[0, K.DIAG_NPOINTS] == 2
+    blocks = [o for o in (0, K.DIAG_SECONDARY, K.DIAG_SECONDARY + K.N_POINT_DIAG) if d[0, o + K.DIAG_N] > 0]
+    assert len(blocks) == 2
+    p_ref = q_ref = 0.0
+    for u, approach, force, alpha in _two_cone_reference(cm, y, z):
+        o = min(blocks, key=lambda b: abs(d[0, b + K.DIAG_YW] - u))
+        # the points lie 8 mm from the kink, where the spline through the cones is straight to
+        # round-off; the search's parabolic vertex is exact on a parabola-like gap: positions to
+        # 1 um, approaches and forces to 1e-6 (measured 1.4e-8: the Hertz solvers' tolerance)
+        assert d[0, o + K.DIAG_YW] == pytest.approx(u, abs=1e-6)
+        assert d[0, o + K.DIAG_WEIGHT] == 1.0  # the kink's ridge stays above the rail
+        assert d[0, o + K.DIAG_PEN] == pytest.approx(approach, rel=1e-6)
+        assert d[0, o + K.DIAG_N] == pytest.approx(force, rel=1e-6)
+        assert d[0, o + K.DIAG_DELTA] == pytest.approx(alpha, abs=1e-6)
+        p_ref += force * np.cos(alpha)
+        q_ref -= force * np.sin(alpha)
+    # the wheel's forces are the sums over its points (no creep at rest)
+    assert d[0, K.DIAG_P] == pytest.approx(p_ref, rel=1e-6)
+    assert d[0, K.DIAG_Q] == pytest.approx(q_ref, rel=1e-6)
 
 
 def test_the_wheelset_force_is_the_sum_over_every_point():

@@ -32,6 +32,7 @@ from vtsafety.contact.kernel import (
     DIAG_Q,
     DIAG_R,
     DIAG_SECONDARY,
+    DIAG_WEIGHT,
     DIAG_X,
     DIAG_XI_SP,
     DIAG_XI_X,

@@ -35,6 +35,8 @@ GEOMETRY_TABLE = 1  # the precomputed table's candidates, refined
 
 NO_RAIL_GAP = 1.0  # vertical gap returned where the trace point lies beside the rail head [m]
 TABLE_REFINE_STEP = 2.0e-4  # half-width of the parabolic refinement of the table path [m]
+#: table fields per contact slot (vtsafety.contact.points.fill_table): gap, wheel u, rail u, ridge u
+TABLE_SLOT_FIELDS = 4
 
 # res[] of search_wheel
 S_GAP = 0
@@ -295,24 +297,15 @@ def _table(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
 
 
 @njit(refcount=False)
-def table_slot(cm, side, slot, y, z, phi, psi, rail_y, rail_z, rail_phi):
-    """Contact point of table slot ``slot`` (0: the deepest point; 1, 2: the separate valleys of
-    vtsafety.contact.points); the tuple of :func:`_search`, gap NaN where no node of the cell
-    holds the slot.
-
-    The table gives candidate wheel abscissae (the bilinear interpolate and the four surrounding
-    nodes); the gap is evaluated exactly at each candidate with the actual yaw and rail position
-    and the smallest one is the contact.  The gap is stationary at the contact point, so an
-    error du in the candidate costs only (1/2) g'' du^2, and a contact-point jump inside a table
-    cell is resolved by the corner on the active branch.
-    """
+def _cell(cm, side, y, z, phi, rail_y, rail_z, rail_phi):
+    """Table cell of a pose: (side index, shift node i, roll node j, fractions fx, fy, status);
+    ``CONTACT_RANGE`` (and the clamped cell) outside the table."""
     ry = side * cm.rail_y0 + rail_y
-    rz = rail_z
     crp = math.cos(rail_phi)
     srp = math.sin(rail_phi)
     # wheelset centre relative to the rail head point, in the rail frame
     dy = y - ry
-    dz = cm.z0 + z - rz
+    dz = cm.z0 + z - rail_z
     qy = dy * crp + dz * srp
     shift = qy + side * cm.rail_y0
     droll = phi - rail_phi
@@ -328,15 +321,70 @@ def table_slot(cm, side, slot, y, z, phi, psi, rail_y, rail_z, rail_phi):
     ty = min(max(ty, 0.0), ny - 1.0)
     i = min(int(tx), nx - 2)
     j = min(int(ty), ny - 2)
-    fx = tx - i
-    fy = ty - j
+    return s, i, j, tx - i, ty - j, status
+
+
+@njit(refcount=False)
+def table_ridge(cm, side, slot, u0, uk, y, z, phi, psi, rail_y, rail_z, rail_phi):
+    """Ridge of the gap between the contact points at wheel abscissae ``u0`` (slot 0) and ``uk``
+    (slot ``slot``) at the actual pose: (gap, wheel abscissa) of the highest of the table's
+    ridge candidates (bilinear interpolate and the cell's nodes) lying between the two, and of
+    the midpoint.  The gap is stationary at the ridge, so a candidate error du costs only
+    (1/2) |g''| du^2 (a lower bound of the ridge)."""
+    s, i, j, fx, fy, _ = _cell(cm, side, y, z, phi, rail_y, rail_z, rail_phi)
+    yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp = _frame(cm, side, y, z, phi, psi, rail_y, rail_z,
+                                                                  rail_phi)
     tab = cm.table
-    fu = 3 * slot + 1
+    fr = TABLE_SLOT_FIELDS * slot + 3
+    u00 = tab[s, fr, i, j]
+    u10 = tab[s, fr, i + 1, j]
+    u01 = tab[s, fr, i, j + 1]
+    u11 = tab[s, fr, i + 1, j + 1]
+    lo = min(u0, uk)
+    hi = max(u0, uk)
+    ubest = 0.5 * (u0 + uk)
+    gbest, _, _, _, _, _ = _candidate(cm, side, ubest, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+    for k in range(5):
+        if k == 0:
+            uc = (1.0 - fx) * (1.0 - fy) * u00 + fx * (1.0 - fy) * u10 + (1.0 - fx) * fy * u01 + fx * fy * u11
+        elif k == 1:
+            uc = u00
+        elif k == 2:
+            uc = u10
+        elif k == 3:
+            uc = u01
+        else:
+            uc = u11
+        if not lo < uc < hi:  # also skips NaN (a node without the slot)
+            continue
+        g, _, _, _, _, _ = _candidate(cm, side, uc, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+        if g > gbest:
+            gbest = g
+            ubest = uc
+    return gbest, ubest
+
+
+@njit(refcount=False)
+def table_slot(cm, side, slot, y, z, phi, psi, rail_y, rail_z, rail_phi):
+    """Contact point of table slot ``slot`` (0: the deepest point; 1, 2: the separate valleys of
+    vtsafety.contact.points); the tuple of :func:`_search`, gap NaN where no node of the cell
+    holds the slot.
+
+    The table gives candidate wheel abscissae (the bilinear interpolate and the four surrounding
+    nodes); the gap is evaluated exactly at each candidate with the actual yaw and rail position
+    and the smallest one is the contact.  The gap is stationary at the contact point, so an
+    error du in the candidate costs only (1/2) g'' du^2, and a contact-point jump inside a table
+    cell is resolved by the corner on the active branch.
+    """
+    s, i, j, fx, fy, status = _cell(cm, side, y, z, phi, rail_y, rail_z, rail_phi)
+    tab = cm.table
+    fu = TABLE_SLOT_FIELDS * slot + 1
     u00 = tab[s, fu, i, j]
     u10 = tab[s, fu, i + 1, j]
     u01 = tab[s, fu, i, j + 1]
     u11 = tab[s, fu, i + 1, j + 1]
-    yc, zc, cphi, sphi, cpsi, spsi, rr, _, _, _, _ = _frame(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi)
+    yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp = _frame(cm, side, y, z, phi, psi, rail_y, rail_z,
+                                                                  rail_phi)
     if math.isfinite(u00) and math.isfinite(u10) and math.isfinite(u01) and math.isfinite(u11):
         ubl = (1.0 - fx) * (1.0 - fy) * u00 + fx * (1.0 - fy) * u10 + (1.0 - fx) * fy * u01 + fx * fy * u11
         best_g, best_ur, best_px, best_py, best_pz, inside = _candidate(

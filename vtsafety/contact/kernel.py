@@ -34,9 +34,10 @@ from vtsafety._jit import njit
 from vtsafety.contact.creep import CREEP_KALKER, kalker_fit_t, kalker_lookup_t, she_factor
 from vtsafety.contact.geometry import (CONTACT_LIFT, CONTACT_OK, CONTACT_RANGE, GEOMETRY_ONLINE, GEOMETRY_TABLE,
                                        N_SEARCH, NO_RAIL_GAP, S_GAP, S_PX, S_PY, S_PZ, S_STATUS, S_UR, S_UW,
-                                       TABLE_REFINE_STEP, _hermite, _lin, _locate, _search, _table, search_wheel)
+                                       TABLE_REFINE_STEP, TABLE_SLOT_FIELDS, _hermite, _lin, _locate, _search, _table,
+                                       search_wheel)
 from vtsafety.contact.hertz import NORMAL_HERTZ, hertz_fit_solve, hertz_solve
-from vtsafety.contact.points import _NONE, fill_table, online_points, separate, table_points
+from vtsafety.contact.points import _NO_RIDGE, _NONE, approach_weight, fill_table, online_points, separate, table_points
 
 V_CREEP_MIN = 1.0e-3  # below this forward speed creep forces are set to zero [m/s]
 MIN_CURV_RATIO = 1.0e-2  # the lateral curvature sum is floored at this fraction of the rolling one
@@ -67,9 +68,10 @@ DIAG_F33 = 21  # f33 [N m^2]
 DIAG_CURV_W = 22  # lateral curvature of the wheel profile at the contact (convex +) [1/m]
 DIAG_CURV_R = 23  # lateral curvature of the rail profile at the contact (convex +) [1/m]
 DIAG_X = 24  # longitudinal position of the contact point (yaw lead) [m]
+DIAG_WEIGHT = 25  # factor on the normal approach (vtsafety.contact.points.approach_weight; 1: full)
 #: columns per contact point; the first block is the deepest point's, except that DIAG_P, DIAG_Q
 #: and DIAG_INCONTACT of the first block are the wheel's totals over all its points
-N_POINT_DIAG = 25
+N_POINT_DIAG = 26
 #: the separate points of slots 1 and 2 (vtsafety.contact.points): the same columns, each
 #: point's own, from DIAG_SECONDARY + (slot - 1) * N_POINT_DIAG; zero where no such point touches
 DIAG_SECONDARY = N_POINT_DIAG
@@ -77,10 +79,12 @@ DIAG_NPOINTS = 3 * N_POINT_DIAG  # number of the wheel's points in contact
 N_DIAG = DIAG_NPOINTS + 1
 
 @njit(refcount=False)
-def _point(cm, side, ws, rail_row, speed, gap, uw, ur, px, py, pz, o, out_ws, out_rail_row, out_diag_row):
-    """Forces of one contact point: adds its load to ``out_ws`` and ``out_rail_row``, writes its
-    diagnostics from column ``o`` (0: the wheel's deepest point, which also sets the rail row's
-    contact position and its geometry columns even when lifted).  True when it touches."""
+def _point(cm, side, ws, rail_row, speed, gap, uw, ur, px, py, pz, weight, o, out_ws, out_rail_row,
+           out_diag_row):
+    """Forces of one contact point with its normal approach scaled by ``weight``: adds its load
+    to ``out_ws`` and ``out_rail_row``, writes its diagnostics from column ``o`` (0: the wheel's
+    deepest point, which also sets the rail row's contact position and its geometry columns even
+    when lifted).  True when it touches."""
     y = ws[0]
     z = ws[1]
     phi = ws[2]
@@ -106,12 +110,13 @@ def _point(cm, side, ws, rail_row, speed, gap, uw, ur, px, py, pz, o, out_ws, ou
     out_diag_row[o + DIAG_CURV_W] = curv_w
     out_diag_row[o + DIAG_CURV_R] = curv_r
     out_diag_row[o + DIAG_X] = px
+    out_diag_row[o + DIAG_WEIGHT] = weight
     if o == 0:
         out_rail_row[0] = 0.0
         out_rail_row[1] = 0.0
         out_rail_row[2] = 0.0
         out_rail_row[3] = py - ry
-    approach = -gap * math.cos(alpha_loc)
+    approach = -gap * math.cos(alpha_loc) * weight
     if approach <= 0.0:
         return False
     # normal contact: curvature half-sums along x (rolling) and y (lateral)
@@ -251,12 +256,14 @@ def _one_wheel(cm, side, ws, rail_row, speed, out_ws, out_rail_row, out_diag_row
             t0 = _search(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
         t1 = _NONE
         t2 = _NONE
+        q1 = _NO_RIDGE
+        q2 = _NO_RIDGE
     elif cm.geometry_mode == GEOMETRY_TABLE:
-        t0, t1, t2 = table_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
+        t0, t1, t2, q1, q2 = table_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
     else:
-        t0, t1, t2 = online_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
+        t0, t1, t2, q1, q2 = online_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
     status = t0[6]
-    touching = _point(cm, side, ws, rail_row, speed, t0[0], t0[1], t0[2], t0[3], t0[4], t0[5], 0, out_ws,
+    touching = _point(cm, side, ws, rail_row, speed, t0[0], t0[1], t0[2], t0[3], t0[4], t0[5], 1.0, 0, out_ws,
                       out_rail_row, out_diag_row)
     if not touching:
         # the deepest point does not touch: no other does
@@ -268,9 +275,11 @@ def _one_wheel(cm, side, ws, rail_row, speed, out_ws, out_rail_row, out_diag_row
         t = t1 if slot == 1 else t2
         if not separate(t):
             continue  # an empty slot, a valley not overlapping or at a profile edge
+        q = q1 if slot == 1 else q2
+        weight = approach_weight(t0[0], t[0], q[0])
         o = DIAG_SECONDARY + (slot - 1) * N_POINT_DIAG
-        if _point(cm, side, ws, rail_row, speed, t[0], t[1], t[2], t[3], t[4], t[5], o, out_ws, out_rail_row,
-                  out_diag_row):
+        if _point(cm, side, ws, rail_row, speed, t[0], t[1], t[2], t[3], t[4], t[5], weight, o, out_ws,
+                  out_rail_row, out_diag_row):
             out_diag_row[DIAG_P] += out_diag_row[o + DIAG_P]
             out_diag_row[DIAG_Q] += out_diag_row[o + DIAG_Q]
             n += 1
@@ -320,8 +329,8 @@ def wheelset_contact(cm, ws, rail, speed, out_ws, out_rail, out_diag):
 
 
 __all__ = [  # the geometry's names are re-exported: the contact's kernels import from here
-    "CONTACT_LIFT", "CONTACT_OK", "CONTACT_RANGE", "DIAG_NPOINTS", "DIAG_SECONDARY", "GEOMETRY_ONLINE",
+    "CONTACT_LIFT", "CONTACT_OK", "CONTACT_RANGE", "DIAG_NPOINTS", "DIAG_SECONDARY", "DIAG_WEIGHT", "GEOMETRY_ONLINE",
     "GEOMETRY_TABLE", "MIN_CURV_RATIO", "NO_RAIL_GAP", "N_DIAG", "N_POINT_DIAG", "N_SEARCH", "S_GAP", "S_PX", "S_PY",
-    "S_PZ", "S_STATUS", "S_UR", "S_UW", "TABLE_REFINE_STEP", "V_CREEP_MIN", "_locate", "_search", "_table",
-    "fill_table", "search_wheel", "wheelset_contact",
+    "S_PZ", "S_STATUS", "S_UR", "S_UW", "TABLE_REFINE_STEP", "TABLE_SLOT_FIELDS", "V_CREEP_MIN", "_locate",
+    "_search", "_table", "fill_table", "search_wheel", "wheelset_contact",
 ]

@@ -25,7 +25,8 @@ from typing import NamedTuple
 import numpy as np
 
 from vtsafety.contact import creep, hertz
-from vtsafety.contact.kernel import GEOMETRY_ONLINE, GEOMETRY_TABLE
+from vtsafety.contact.kernel import GEOMETRY_ONLINE, GEOMETRY_TABLE, TABLE_SLOT_FIELDS
+from vtsafety.contact.points import MAX_POINTS
 from vtsafety.contact.profiles import Profile, rail_gauge_point, rail_profile, wheel_profile
 from vtsafety.errors import ConfigError
 
@@ -101,10 +102,11 @@ class ContactModel(NamedTuple):
     """Compiled contact model (all SI); see the module notes for the geometry.
 
     Profiles are uniform grids: wheel h(u) (radius increase) and rail z(u) (height), each with
-    first and second derivatives.  ``table`` is float64[2, 9, n_shift, n_roll] (side left/right;
-    per contact slot 0-2 the fields gap at nominal height, wheel u, rail u, NaN where a slot is
-    empty; vtsafety.contact.points) on the grid ``tab_shift0 + i tab_dshift``,
-    ``tab_roll0 + j tab_droll``; a [2, 9, 1, 1] dummy when not built.  ``multi_point``: 1 when
+    first and second derivatives.  ``table`` is float64[2, 12, n_shift, n_roll] (side left/right;
+    per contact slot 0-2 the fields gap at nominal height, wheel u, rail u and wheel u of the
+    ridge to slot 0, NaN where a slot is empty; vtsafety.contact.points.fill_table) on the grid
+    ``tab_shift0 + i tab_dshift``, ``tab_roll0 + j tab_droll``; a [2, 12, 1, 1] dummy when not
+    built.  ``multi_point``: 1 when
     every separate point carries load, 0 for the deepest only.
     """
 
@@ -218,7 +220,7 @@ def build_contact_model(
     e_star = params.young_modulus / (2.0 * (1.0 - nu * nu))
     g_mod = params.young_modulus / (2.0 * (1.0 + nu))
     kx0, kdx, kval = creep.kalker_fine_table(nu)
-    dummy = np.full((2, 9, 1, 1), np.nan)
+    dummy = np.full((2, TABLE_SLOT_FIELDS * MAX_POINTS, 1, 1), np.nan)
     w, r = wp.arrays, rp.arrays
     cm = ContactModel(
         w.u0, w.du, w.z, w.dz, w.d2z,
@@ -250,9 +252,9 @@ def build_table(cm: ContactModel, shift=(-0.03, 0.03, 2.0e-4), roll=(-0.03, 0.03
 
     shifts = np.arange(shift[0], shift[1] + 0.5 * shift[2], shift[2])
     rolls = np.arange(roll[0], roll[1] + 0.5 * roll[2], roll[2])
-    table = np.empty((2, 9, shifts.size, rolls.size))
+    table = np.empty((2, TABLE_SLOT_FIELDS * MAX_POINTS, shifts.size, rolls.size))
     # the table is built once: a fine walk (every second profile node) finds a separate valley as
-    # soon as it forms, so that its load fades in from zero (vtsafety.contact.points)
+    # soon as it forms (vtsafety.contact.points)
     online = cm._replace(geometry_mode=GEOMETRY_ONLINE, coarse_stride=TABLE_STRIDE)
     kernel.fill_table(online, shifts, rolls, table)
     return cm._replace(

@@ -15,12 +15,16 @@ exactly the single-point search's result), and the deepest separate valley on ei
 three slots per node (filled with a finer walk), :func:`table_points` reads them.
 
 Load (vtsafety.contact.kernel): every slot point that overlaps the rail is a Hertz contact with
-its own approach, curvatures, ellipse and creep forces (the multi-Hertzian rule), also where the
-overlap regions of two valleys join; the wheel's force is their sum.  This keeps the force
-continuous where the deepest point moves from one valley to the other (both carry load before
-and after); where a valley first separates from its neighbour it enters with its overlap at
-that moment (on the default pair under 140 kN: below 0.8 kN of lateral force per 0.01 mm of
-shift; tests/test_contact_points.py), where the single-point balance has no solution.
+its own approach, curvatures, ellipse and creep forces (the multi-Hertzian rule); the wheel's
+force is their sum.  Where the overlap regions of two valleys are joined (the ridge between them
+overlaps the rail too), a secondary point's approach is scaled by :func:`approach_weight`, which
+grows from 0 when its valley forms inside the loaded patch to 1 when the regions part or the
+valleys are equally deep.  So the force is continuous where a valley forms, where two regions
+part and where the deepest point moves from one valley to the other (on the default pair under
+140 kN: below 0.13 kN of wheel load and 0.41 kN of lateral force per 0.01 mm of shift, the slope
+of the flange contact itself; tests/test_contact_points.py), where the single-point balance has
+no solution.  The ridge is the parabolic vertex of the coarse walk's highest node (online) or the
+highest of the table's ridge candidates at the actual pose (table path).
 """
 
 from __future__ import annotations
@@ -28,8 +32,8 @@ from __future__ import annotations
 import math
 
 from vtsafety._jit import njit
-from vtsafety.contact.geometry import (CONTACT_OK, S_GAP, S_PX, S_PY, S_PZ, S_STATUS, S_UR, S_UW,
-                                       _coarse_gap, _coarse_min, _frame, _refine, table_slot)
+from vtsafety.contact.geometry import (CONTACT_OK, S_GAP, S_PX, S_PY, S_PZ, S_STATUS, S_UR, S_UW, TABLE_SLOT_FIELDS,
+                                       _coarse_gap, _coarse_min, _frame, _refine, table_ridge, table_slot)
 
 MAX_POINTS = 3
 #: height of the ridge between two valleys of the gap for them to count as separate contacts [m];
@@ -44,16 +48,18 @@ MIN_SEPARATION = 1.0e-3
 
 @njit(refcount=False)
 def _side_valley(cm, side, i1, direction, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
-    """Coarse node of the deepest separate valley beside the global minimum at ``i1`` in
-    ``direction`` (+1: larger u), or -1."""
+    """Coarse nodes of the deepest separate valley beside the global minimum at ``i1`` in
+    ``direction`` (+1: larger u) and of the highest node (the ridge) between the two, or (-1, -1)."""
     n = cm.wheel_h.shape[0]
     stride = cm.coarse_stride
     ridge = -1.0e300
+    iridge = -1
     best = 1.0e300
     ibest = -1
+    ibest_ridge = -1
     j = i1 + direction * stride
     if not 0 <= j < n:
-        return -1
+        return -1, -1
     g_prev = _coarse_gap(cm, side, i1, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
     g = _coarse_gap(cm, side, j, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
     while True:
@@ -67,16 +73,41 @@ def _side_valley(cm, side, i1, direction, yc, zc, cphi, sphi, cpsi, spsi, rr, ry
                 and abs(j - i1) * cm.wheel_du >= MIN_SEPARATION):
             best = g
             ibest = j
+            ibest_ridge = iridge
         if g > ridge:
             ridge = g
+            iridge = j
         g_prev = g
         g = g_next
         j = k
-    return ibest
+    return ibest, ibest_ridge
+
+
+@njit(refcount=False)
+def _ridge_online(cm, side, iridge, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
+    """Ridge of the gap at coarse node ``iridge``: (gap, wheel abscissa) of the parabolic vertex
+    through it and its two coarse neighbours (continuous in the pose where the ridge moves from
+    one node to the next)."""
+    n = cm.wheel_h.shape[0]
+    stride = cm.coarse_stride
+    gc = _coarse_gap(cm, side, iridge, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+    uc = cm.wheel_u0 + iridge * cm.wheel_du
+    if iridge - stride < 0 or iridge + stride > n - 1:
+        return gc, uc
+    gm = _coarse_gap(cm, side, iridge - stride, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+    gp = _coarse_gap(cm, side, iridge + stride, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+    den = gm - 2.0 * gc + gp
+    if not den < 0.0:
+        return gc, uc
+    off = 0.5 * (gm - gp) / den
+    off = min(max(off, -0.5), 0.5)
+    return gc - 0.25 * (gm - gp) * off, uc + off * stride * cm.wheel_du
 
 
 #: an empty slot
 _NONE = (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, CONTACT_OK)
+#: no ridge (gap, wheel abscissa)
+_NO_RIDGE = (math.nan, math.nan)
 
 
 @njit(inline="always")
@@ -88,44 +119,82 @@ def separate(t):
     return t[0] < 0.0 and t[6] == CONTACT_OK
 
 
+@njit(inline="always")
+def approach_weight(g0, gk, ridge):
+    """Factor on the normal approach of a separate point with gap ``gk`` (< 0, overlapping) whose
+    valley is divided from the deepest one (gap ``g0`` <= ``gk``) by a ridge of gap ``ridge``.
+
+    Where the ridge lies above the rail (ridge >= 0) the two overlap regions are apart: weight 1.
+    Where it overlaps too, both valleys lie in one joined region; the weight is
+    min(1, max(p_k / p_0, p_k / (-ridge))) with the prominences p = ridge - g of either valley
+    above the ridge.  It is 0 when the valley is born (p_k = 0: its load grows from zero instead
+    of entering with the full overlap), 1 when the regions part (ridge -> 0) and 1 when both
+    valleys are equally deep (p_k = p_0), so that the force is continuous where the deepest point
+    moves from one valley to the other and the roles of slot 0 and slot k swap.  A NaN ridge
+    (none found between the points) gives weight 1, the plain multi-Hertzian rule.
+    """
+    if not ridge < 0.0:
+        return 1.0
+    pk = ridge - gk
+    if not pk > 0.0:
+        return 0.0
+    p0 = ridge - g0
+    w = pk / (-ridge)
+    if p0 > 0.0 and pk / p0 > w:
+        w = pk / p0
+    return min(w, 1.0)
+
+
 @njit(refcount=False)
 def online_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """The three slots of :func:`search_points` as tuples (those of ``_search``; gap NaN where
-    a slot is empty): (t0, t1, t2)."""
+    a slot is empty) and the ridges (gap, wheel abscissa) between slot 0 and slots 1, 2 (NaN
+    where empty): (t0, t1, t2, q1, q2)."""
     yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp = _frame(cm, side, y, z, phi, psi, rail_y, rail_z,
                                                                   rail_phi)
     i1 = _coarse_min(cm, side, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
     t0 = _refine(cm, side, i1, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
     t1 = _NONE
     t2 = _NONE
+    q1 = _NO_RIDGE
+    q2 = _NO_RIDGE
     for slot in range(1, 3):
         direction = -1 if slot == 1 else 1
-        j = _side_valley(cm, side, i1, direction, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+        j, jr = _side_valley(cm, side, i1, direction, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
         if j < 0:
             continue
         t = _refine(cm, side, j, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
         # a valley that refines onto (or next to) the primary point is the same contact
         if abs(t[1] - t0[1]) < MIN_SEPARATION:
             continue
+        q = _ridge_online(cm, side, jr, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
         if slot == 1:
             t1 = t
+            q1 = q
         else:
             t2 = t
-    return t0, t1, t2
+            q2 = q
+    return t0, t1, t2, q1, q2
 
 
 @njit(refcount=False)
 def table_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
-    """The three slots from the contact table (slot 0 exactly ``_table``'s point), as
-    :func:`online_points`."""
+    """The three slots and two ridges from the contact table (slot 0 exactly ``_table``'s point),
+    as :func:`online_points`; a ridge is evaluated only for a slot that overlaps the rail."""
     t0 = table_slot(cm, side, 0, y, z, phi, psi, rail_y, rail_z, rail_phi)
     t1 = table_slot(cm, side, 1, y, z, phi, psi, rail_y, rail_z, rail_phi)
     t2 = table_slot(cm, side, 2, y, z, phi, psi, rail_y, rail_z, rail_phi)
+    q1 = _NO_RIDGE
+    q2 = _NO_RIDGE
     if abs(t1[1] - t0[1]) < MIN_SEPARATION:
         t1 = _NONE
+    elif separate(t1):
+        q1 = table_ridge(cm, side, 1, t0[1], t1[1], y, z, phi, psi, rail_y, rail_z, rail_phi)
     if abs(t2[1] - t0[1]) < MIN_SEPARATION:
         t2 = _NONE
-    return t0, t1, t2
+    elif separate(t2):
+        q2 = table_ridge(cm, side, 2, t0[1], t2[1], y, z, phi, psi, rail_y, rail_z, rail_phi)
+    return t0, t1, t2, q1, q2
 
 
 @njit(refcount=False)
@@ -158,7 +227,7 @@ def search_points(cm, side, y, z, phi, psi, rail_row, out):
     int
         Number of points (1 to MAX_POINTS).
     """
-    t0, t1, t2 = online_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
+    t0, t1, t2, _, _ = online_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
     _put(out, 0, t0)
     _put(out, 1, t1)
     _put(out, 2, t2)
@@ -167,27 +236,26 @@ def search_points(cm, side, y, z, phi, psi, rail_row, out):
 
 @njit
 def fill_table(cm, shifts, rolls, table):
-    """Fill the contact table: table[side, 3 slot + field, i, j] for shift i and relative roll j,
-    at zero yaw and nominal relative height.
+    """Fill the contact table: table[side, TABLE_SLOT_FIELDS * slot + field, i, j] for shift i and
+    relative roll j, at zero yaw and nominal relative height.
 
-    Fields per slot: 0 = vertical gap [m], 1 = wheel u, 2 = rail u [m]; NaN where the slot is
-    empty (slot 0 is always the deepest point; slots 1, 2 the separate valleys).
+    Fields per slot: 0 = vertical gap [m], 1 = wheel u, 2 = rail u [m], 3 = wheel u of the ridge
+    between the slot's valley and slot 0's [m]; NaN where the slot is empty (slot 0 is always the
+    deepest point, its ridge field NaN; slots 1, 2 the separate valleys).
     """
     for s in range(2):
         side = 1 if s == 0 else -1
         for i in range(shifts.shape[0]):
             for j in range(rolls.shape[0]):
-                t0, t1, t2 = online_points(cm, side, shifts[i], 0.0, rolls[j], 0.0, 0.0, 0.0, 0.0)
-                table[s, 0, i, j] = t0[0]
-                table[s, 1, i, j] = t0[1]
-                table[s, 2, i, j] = t0[2]
-                table[s, 3, i, j] = t1[0]
-                table[s, 4, i, j] = t1[1]
-                table[s, 5, i, j] = t1[2]
-                table[s, 6, i, j] = t2[0]
-                table[s, 7, i, j] = t2[1]
-                table[s, 8, i, j] = t2[2]
+                t0, t1, t2, q1, q2 = online_points(cm, side, shifts[i], 0.0, rolls[j], 0.0, 0.0, 0.0, 0.0)
+                for slot in range(MAX_POINTS):
+                    t = t0 if slot == 0 else (t1 if slot == 1 else t2)
+                    f = TABLE_SLOT_FIELDS * slot
+                    table[s, f, i, j] = t[0]
+                    table[s, f + 1, i, j] = t[1]
+                    table[s, f + 2, i, j] = t[2]
+                    table[s, f + 3, i, j] = math.nan if slot == 0 else (q1[1] if slot == 1 else q2[1])
 
 
-__all__ = ["MAX_POINTS", "MIN_SEPARATION", "PROMINENCE", "fill_table", "online_points", "search_points", "separate",
-           "table_points"]
+__all__ = ["MAX_POINTS", "MIN_SEPARATION", "PROMINENCE", "approach_weight", "fill_table", "online_points",
+           "search_points", "separate", "table_points"]
