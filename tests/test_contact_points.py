@@ -283,3 +283,52 @@ def test_characterisation_lists_the_points_per_wheel():
     # at 9 mm the second point (flange root, -17.5 mm on the profile) carries 42.9 kN normal force:
     # H -16.0 kN against -26.1 kN with one point
     assert abs(multi[1, k("H")]) < abs(single[1, k("H")]) - 5.0
+
+
+# --- coupled: flange contact in a tight curve ----------------------------------------------------
+def _tight_curve(points):
+    """R = 700 m, 120 mm cant at 130 km/h (cant deficiency), rigid track, no irregularity: 30 m of
+    the circular curve, every channel."""
+    from vtsafety import dynamics
+    from vtsafety.config import Scenario, load_scenario
+    from vtsafety.study import build_model, irregularity_grid
+    from conftest import REPO_ROOT
+
+    data = load_scenario(REPO_ROOT / "configs" / "curve-700-tight.yaml").model_dump(mode="json")
+    data["track"]["model"] = "rigid"
+    data["solver"].update(evaluation_length=30.0, output_spacing=0.5)
+    data["contact"]["points"] = points
+    data["operation"]["speeds"] = [130 / 3.6]
+    sc = Scenario.model_validate(data)
+    model = build_model(sc)
+    x = irregularity_grid(sc)
+    res = dynamics.run_sample(model, x=x, rail_irregularity=np.zeros((4, x.size)), speed=130 / 3.6)
+    assert res.reason == "ok"
+    names = list(model.channels)
+    return {n: res.histories[names.index(n)] for n in names}
+
+
+def test_a_tight_curve_runs_with_two_points_on_the_flanging_wheel():
+    """The second bogie's leading wheelset (ws3) runs at -9 mm, where the outer (right) wheel's gap
+    has its tread and flange-root valleys both under the rail: with multi-point contact its
+    further point carries 16-23 kN of the 69 kN wheel load over the whole curve, and the further-
+    point channels P2 say so; every other wheel touches at one point."""
+    single, multi = _tight_curve("single"), _tight_curve("multi")
+    assert not any(n.startswith("P2_") for n in single)
+    p2 = multi["P2_w3R"]
+    assert np.all(p2 > 10e3) and np.all(p2 < multi["P_w3R"])
+    for w in ("w1L", "w1R", "w2L", "w2R", "w3L", "w4L", "w4R"):
+        assert np.max(np.abs(multi[f"P2_{w}"])) < 1.0, w  # round-off of the filter only [N]
+    # the wheel load follows the quasi-static balance of the curve: the same to 1 %
+    assert np.mean(multi["P_w3R"]) == pytest.approx(np.mean(single["P_w3R"]), rel=0.01)
+    # the leading wheelset, on one point in both models, is coupled to ws3 only through the bogies
+    # and the car body: its guidance force and Q/P agree to 2 % (measured 0.0 % and 0.3 %)
+    assert np.mean(multi["H_ws1"]) == pytest.approx(np.mean(single["H_ws1"]), rel=0.02)
+    assert np.mean(multi["QP_w1R"]) == pytest.approx(np.mean(single["QP_w1R"]), rel=0.02)
+    # ws3 shares its outer wheel's load between the flange root and the tread: it runs further out
+    # (measured -9.01 -> -9.15 mm) and its outer Q/P rises (0.075 -> 0.082); bands of twice the
+    # measured change, to catch a sign error or a lost point
+    dy = np.mean(multi["y_ws3"]) - np.mean(single["y_ws3"])
+    dqp = np.mean(multi["QP_w3R"]) - np.mean(single["QP_w3R"])
+    assert -0.3e-3 < dy < 0.0
+    assert 0.0 < dqp < 0.015

@@ -55,7 +55,8 @@ class VehicleTrackRunner:
         from vtsafety.study import evaluation_params, line_model
 
         n_floor = len(evaluation_params(scenario).floor_points)
-        all_names, all_units, all_desc = dynamics.channel_table(n_floor, curved=line_model(scenario).curved)
+        all_names, all_units, all_desc = dynamics.channel_table(n_floor, curved=line_model(scenario).curved,
+                                                                multi_point=scenario.contact.points == "multi")
         units = dict(zip(all_names, all_units))
         descriptions = dict(zip(all_names, all_desc))
         names = all_names

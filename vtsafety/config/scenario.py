@@ -345,8 +345,8 @@ class Contact(Section):
     geometry: Literal["table", "online"] = Field("table", description="Contact geometry: precomputed table fast path, or online search every step [-]")
     points: Literal["single", "multi"] = Field(
         "single", description="Contact points per wheel: single = the deepest point; multi = every separate valley "
-                              "of the wheel-rail gap carries load (tread and flange at once; experimental: a valley "
-                              "forming inside a loaded patch enters with its full overlap) [-]")
+                              "of the wheel-rail gap carries load (tread and flange at once; a valley joined to the "
+                              "deepest one's overlap region is weighted by its prominence; adds the P2_* channels) [-]")
 
     @field_validator("wheel_profile")
     @classmethod

@@ -22,6 +22,11 @@ On a curved line (``curved=True``) eight channels follow::
     unbalanced_acceleration   V^2/R cos(phi) - g sin(phi) at the car body (+ outwards)  [m/s^2]
     SY_ws{j}              4   track shift force: H of wheelset j, 2 m sliding mean      [N]
     track_shift_force         max |SY| over the wheelsets                               [N]
+
+With multi-point contact (``multi_point=True``, ``contact.points: multi``) eight more follow::
+
+    P2_w{j}{L,R}      8   wheel load through the wheel's further contact points (all but
+                          the deepest; > 0 in two-point contact), filtered like P       [N]
 """
 
 from __future__ import annotations
@@ -79,9 +84,16 @@ CC_SYMAX = _curve_names.index("track_shift_force")
 N_CURVE_CH = len(CURVE_BLOCK)
 
 
-def channel_table(n_floor: int, curved: bool = False) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
+#: the further-point block (multi-point contact), after the curve block
+FURTHER_BLOCK = tuple((f"P2_{w}", "N", f"Wheel load of wheel {w} through its further contact points (multi-point "
+                       "contact: all but the deepest; positive in two-point contact)") for w in _WHEELS)
+
+
+def channel_table(n_floor: int, curved: bool = False,
+                  multi_point: bool = False) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
     """Names, units and descriptions of the channels for ``n_floor`` floor points (and the
-    curve channels on a ``curved`` line)."""
+    curve channels on a ``curved`` line, the further-point channels with ``multi_point``
+    contact)."""
     names, units, desc = [], [], []
 
     def add(n, u, d):
@@ -100,6 +112,9 @@ def channel_table(n_floor: int, curved: bool = False) -> tuple[tuple[str, ...], 
         add(ix.name, ix.units, ix.description)
     if curved:
         for n, u, d in CURVE_BLOCK:
+            add(n, u, d)
+    if multi_point:
+        for n, u, d in FURTHER_BLOCK:
             add(n, u, d)
     return tuple(names), tuple(units), tuple(desc)
 

@@ -65,11 +65,13 @@ CONTACT_KIND_CONICAL = 1
 TRACK_KIND_RIGID = 0
 TRACK_KIND_FLEXIBLE = 1
 
-# filtered signals: 8 wheel loads P, 8 lateral forces Q, 5 car-body accelerations
-N_SIG = 21
+# filtered signals: 8 wheel loads P, 8 lateral forces Q, 5 car-body accelerations, then (multi-point
+# contact only) the 8 wheels' loads through their further contact points
+N_SIG = 29
 SIG_P = 0
 SIG_Q = 8
 SIG_ACC = 16
+SIG_P2 = 21
 
 # channel layout: offsets derived from the channel table (vtsafety.dynamics.indices)
 
@@ -105,6 +107,10 @@ class KernelParams(NamedTuple):
     rail_spacing: float = 1.5  # distance the cant refers to [m]
     rounding: float = 5.0  # length over which the line's rate changes are spread [m]
     n_shift: int = 1  # steps of the 2 m sliding mean of the track shift force (curved lines)
+    ch_p2: int = -1  # channel of P2_w1L (multi-point contact; the block's 8 channels follow), -1: none
+    diag_p2: int = 0  # contact diagnostics column of the first further point's wheel load (the others
+    diag_p2_stride: int = 0  # follow every diag_p2_stride columns, up to diag_p2_count of them)
+    diag_p2_count: int = 0
 
 
 N_DIAG = max(N_DIAG_PROFILE, N_DIAG_CONICAL)
@@ -257,6 +263,19 @@ def _channels(veh, kp, X, sigf, p_static, floor, irr_lat, ch):
         zp = floor[p, 2]
         ch[CH_ACC + 2 * p] = az + aph * yp - abe * xp
         ch[CH_ACC + 2 * p + 1] = ay + aps * xp - aph * zp
+    if kp.ch_p2 >= 0:
+        for k in range(N_WHEEL):
+            ch[kp.ch_p2 + k] = sigf[SIG_P2 + k]
+
+
+@njit(refcount=False)
+def _further_load(kp, diag, j, w):
+    """Wheel load of wheel ``w`` of wheelset ``j`` through its further contact points (all but
+    the deepest; multi-point contact)."""
+    p2 = 0.0
+    for m in range(kp.diag_p2_count):
+        p2 += diag[j, w, kp.diag_p2 + m * kp.diag_p2_stride]
+    return p2
 
 
 @njit(refcount=False)
@@ -474,7 +493,8 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
     sum_ys = np.zeros(N_WHEELSET)
     at_y = 0
     first_y = True
-    n_ext0 = n_base + N_AGG  # curve channels (interpolated like the per-wheel ones) from here
+    n_ext0 = n_base + N_AGG  # curve and further-point channels (interpolated like the per-wheel ones) from here
+    n_sig = N_SIG if kp.ch_p2 >= 0 else SIG_P2
     dt = kp.dt
     v = kp.speed
     info[0] = RUN_OK
@@ -519,6 +539,10 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
             _filter_start(sos, zi_unit, zf, SIG_Q + k, x0q)
             _filter_start(sos_store, zi_store, zs, SIG_P + k, x0p)
             _filter_start(sos_store, zi_store, zs, SIG_Q + k, x0q)
+            if kp.ch_p2 >= 0:
+                x0p2 = _further_load(kp, diag, j, w)
+                _filter_start(sos, zi_unit, zf, SIG_P2 + k, x0p2)
+                _filter_start(sos_store, zi_store, zs, SIG_P2 + k, x0p2)
     # the storage filter sees the evaluation filter's output: in steady state its zero-frequency
     # gain times the input (1 for a low-pass, 0 for the band-pass of the accelerations)
     dc_acc = 1.0
@@ -604,9 +628,11 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
                 k = 2 * j + w
                 sige[SIG_P + k] = _filter_step(sos, zf, SIG_P + k, diag[j, w, kp.diag_p])
                 sige[SIG_Q + k] = _filter_step(sos, zf, SIG_Q + k, diag[j, w, kp.diag_q])
+                if kp.ch_p2 >= 0:
+                    sige[SIG_P2 + k] = _filter_step(sos, zf, SIG_P2 + k, _further_load(kp, diag, j, w))
         for c in range(5):
             sige[SIG_ACC + c] = _filter_step(sos_acc, za, SIG_ACC + c, _acc_signal(veh, kp, A, fr, c))
-        for c in range(N_SIG):
+        for c in range(n_sig):
             sigf[c] = _filter_step(sos_store, zs, c, sige[c])
         for c in range(n_ch):
             ch_prev[c] = ch_cur[c]
@@ -646,9 +672,9 @@ def run_kernel(veh, kp, cmc, cmp, tm, tst, irr, line, sos, zi_unit, sos_acc, zi_
             for c in range(n_base):
                 row[c] = (1.0 - t) * ch_prev[c] + t * ch_cur[c]
             _aggregates(kp, row)
+            for c in range(n_ext0, n_ch):
+                row[c] = (1.0 - t) * ch_prev[c] + t * ch_cur[c]
             if kp.curved:
-                for c in range(n_ext0, n_ch):
-                    row[c] = (1.0 - t) * ch_prev[c] + t * ch_cur[c]
                 _curve_aggregate(kp, row)
             for c in range(n_ch):
                 hist[c, k_out] = row[c]

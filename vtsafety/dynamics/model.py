@@ -212,7 +212,7 @@ def build_model(vehicle: VehicleParams | None = None, track=None, contact=None,
         raise ValueError("at least one floor point is needed")
     floor = np.column_stack([fp, np.full(fp.shape[0], evaluation.floor_height - veh.z_cg[0])])
     line = tangent_line() if line is None else line
-    names, units, desc = channel_table(fp.shape[0], curved=line.curved)
+    names, units, desc = channel_table(fp.shape[0], curved=line.curved, multi_point=_multi_point(kind, cmp))
     return CoupledModel(veh, vehicle, contact, kind, cmc, cmp, track, tkind, track_model, solver, evaluation, names, units, desc,
                         floor, diag_cols, line)
 
@@ -241,6 +241,11 @@ def _placeholder_track():
     return _PLACEHOLDER["track"]
 
 
+def _multi_point(kind: int, cmp) -> bool:
+    """The profile contact carries every separate point (the further-point channels exist)."""
+    return kind == K.CONTACT_KIND_PROFILE and bool(cmp.multi_point)
+
+
 def run_layout(model: CoupledModel, x: np.ndarray) -> RunLayout:
     """The layout of a run of ``model`` on the irregularity grid ``x``."""
     sp = model.solver
@@ -265,7 +270,18 @@ def _kernel_params(model: CoupledModel, x: np.ndarray, speed: float) -> K.Kernel
         curved=bool(model.line.curved), rail_spacing=float(model.line.rail_spacing),
         rounding=float(model.line.rounding),
         n_shift=_window_steps(TRACK_SHIFT_WINDOW, speed, float(sp.dt)) if model.line.curved else 1,
+        **_further_point_params(model),
     )
+
+
+def _further_point_params(model: CoupledModel) -> dict:
+    """Kernel parameters of the further-point channels P2 (multi-point contact), none otherwise."""
+    if not _multi_point(model.contact_kind, model.contact_profile):
+        return {}
+    from vtsafety.contact import kernel as PC
+
+    return dict(ch_p2=model.channels.index("P2_w1L"), diag_p2=PC.DIAG_SECONDARY + PC.DIAG_P,
+                diag_p2_stride=PC.N_POINT_DIAG, diag_p2_count=2)
 
 
 #: sliding-mean length of the track shift force SY [m] (EN 14363's 2 m sliding mean)
