@@ -63,6 +63,17 @@ def test_csv_and_plot(tmp_path):
     assert "S1002" in result.stdout  # the table goes to stdout
 
 
+def test_the_plot_marks_the_second_points_of_multi_point_contact(tmp_path):
+    # the default pair has two points on the flange from about 8.7 mm (tests/test_contact_points.py);
+    # matplotlib's SVG keeps each text as a comment beside its glyph paths
+    for points, expected in (("multi", True), ("single", False)):
+        svg = tmp_path / f"{points}.svg"
+        result = runner.invoke(app, ["contact", "--points", points, "--y-max", "9.5", "--step", "0.5",
+                                     "--plot", str(svg)])
+        assert result.exit_code == 0, result.output
+        assert ("second point" in svg.read_text()) is expected
+
+
 def test_bad_options_exit_2(tmp_path):
     result = runner.invoke(app, ["contact", "--wheel", "nope"])
     assert result.exit_code == 2

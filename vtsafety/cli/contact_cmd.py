@@ -180,6 +180,8 @@ def _table(result, info) -> None:
 
 
 def _plot(result, path: Path, info) -> None:
+    import numpy as np
+
     from vtsafety.errors import ConfigError
 
     try:
@@ -198,6 +200,11 @@ def _plot(result, path: Path, info) -> None:
     ax1.grid(True, alpha=0.3)
     for name, style in (("yw_left", "b.-"), ("yw_right", "r.-")):
         ax2.plot(y, result.rows[:, idx[name]], style, ms=3, label=name.replace("yw_", "wheel "))
+    # multi-point contact: the stronger further point of each wheel, where one carries load
+    for side, colour in (("left", "b"), ("right", "r")):
+        yw2 = np.where(result.rows[:, idx[f"N2_{side}"]] > 0.0, result.rows[:, idx[f"yw2_{side}"]], np.nan)
+        if np.isfinite(yw2).any():
+            ax2.plot(y, yw2, "o", mfc="none", mec=colour, ms=3, label=f"wheel {side}, second point")
     ax2.set_ylabel("contact position on wheel [mm]")
     ax2.set_xlabel("lateral displacement y [mm]")
     for ax in (ax1, ax2):  # shifts without a loaded force balance: no result, marked
