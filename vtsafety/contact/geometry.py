@@ -256,32 +256,6 @@ def search_wheel(cm, side, y, z, phi, psi, rail_row, res):
 
 
 @njit(inline="always")
-def _bilinear(tab, s, f, x0, dx, y0, dy, x, y):
-    nx = tab.shape[2]
-    ny = tab.shape[3]
-    tx = (x - x0) / dx
-    ty = (y - y0) / dy
-    if tx < 0.0:
-        tx = 0.0
-    elif tx > nx - 1:
-        tx = nx - 1.0
-    if ty < 0.0:
-        ty = 0.0
-    elif ty > ny - 1:
-        ty = ny - 1.0
-    i = int(tx)
-    j = int(ty)
-    if i >= nx - 1:
-        i = nx - 2
-    if j >= ny - 1:
-        j = ny - 2
-    fx = tx - i
-    fy = ty - j
-    return ((1.0 - fx) * (1.0 - fy) * tab[s, f, i, j] + fx * (1.0 - fy) * tab[s, f, i + 1, j]
-            + (1.0 - fx) * fy * tab[s, f, i, j + 1] + fx * fy * tab[s, f, i + 1, j + 1])
-
-
-@njit(inline="always")
 def _candidate(cm, side, u, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
     h, _ = _hermite(cm.wheel_u0, cm.wheel_du, cm.wheel_h, cm.wheel_dh, u)
     dh = _lin(cm.wheel_u0, cm.wheel_du, cm.wheel_dh, u)
@@ -324,6 +298,12 @@ def _cell(cm, side, y, z, phi, rail_y, rail_z, rail_phi):
     return s, i, j, tx - i, ty - j, status
 
 
+@njit(inline="always")
+def _corners(tab, s, f, i, j):
+    """Field ``f`` of side ``s`` at the four nodes of table cell (i, j): (00, 10, 01, 11)."""
+    return tab[s, f, i, j], tab[s, f, i + 1, j], tab[s, f, i, j + 1], tab[s, f, i + 1, j + 1]
+
+
 @njit(refcount=False)
 def table_ridge(cm, side, slot, u0, uk, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """Ridge of the gap between the contact points at wheel abscissae ``u0`` (slot 0) and ``uk``
@@ -334,12 +314,7 @@ def table_ridge(cm, side, slot, u0, uk, y, z, phi, psi, rail_y, rail_z, rail_phi
     s, i, j, fx, fy, _ = _cell(cm, side, y, z, phi, rail_y, rail_z, rail_phi)
     yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp = _frame(cm, side, y, z, phi, psi, rail_y, rail_z,
                                                                   rail_phi)
-    tab = cm.table
-    fr = TABLE_SLOT_FIELDS * slot + 3
-    u00 = tab[s, fr, i, j]
-    u10 = tab[s, fr, i + 1, j]
-    u01 = tab[s, fr, i, j + 1]
-    u11 = tab[s, fr, i + 1, j + 1]
+    u00, u10, u01, u11 = _corners(cm.table, s, TABLE_SLOT_FIELDS * slot + 3, i, j)
     lo = min(u0, uk)
     hi = max(u0, uk)
     ubest = 0.5 * (u0 + uk)
@@ -377,12 +352,7 @@ def table_slot(cm, side, slot, y, z, phi, psi, rail_y, rail_z, rail_phi):
     cell is resolved by the corner on the active branch.
     """
     s, i, j, fx, fy, status = _cell(cm, side, y, z, phi, rail_y, rail_z, rail_phi)
-    tab = cm.table
-    fu = TABLE_SLOT_FIELDS * slot + 1
-    u00 = tab[s, fu, i, j]
-    u10 = tab[s, fu, i + 1, j]
-    u01 = tab[s, fu, i, j + 1]
-    u11 = tab[s, fu, i + 1, j + 1]
+    u00, u10, u01, u11 = _corners(cm.table, s, TABLE_SLOT_FIELDS * slot + 1, i, j)
     yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp = _frame(cm, side, y, z, phi, psi, rail_y, rail_z,
                                                                   rail_phi)
     if math.isfinite(u00) and math.isfinite(u10) and math.isfinite(u01) and math.isfinite(u11):
