@@ -16,7 +16,7 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "vtsafety"
 CORE = ("vehicle", "track", "contact", "irregularity", "line", "dynamics", "pdem",
-        "integrators.py", "indices.py", "errors.py", "_jit.py")
+        "integrators.py", "indices.py", "uncertain.py", "errors.py", "_jit.py")
 UPPER = ("vtsafety.config", "vtsafety.io", "vtsafety.cli", "vtsafety.report", "vtsafety.simulate",
          "vtsafety.study", "vtsafety.samples", "vtsafety.run", "vtsafety.runner", "vtsafety.api")
 FILE_LAYERS = {"pdem/store.py"}
