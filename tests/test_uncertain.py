@@ -170,3 +170,67 @@ def test_conditional_reliability_splits_the_probability_over_parameter_bins():
     assert np.all(c.reliability[:3] == 1.0) and np.all(c.reliability[4:] == 0.0)
     # the total reliability is the probability-weighted mean of the conditional ones
     assert np.sum(c.probability * c.reliability) == pytest.approx(np.sum(p[within]))
+
+
+# --- PDEM with a random parameter: an SDOF oscillator, random stiffness and random excitation ---
+ZETA, OMEGA_F, SIGMA_LN_K = 0.05, 2 * np.pi, 0.3  # damping ratio, forcing frequency [rad/s], sd of ln k
+T_WINDOW = np.linspace(10.0, 20.0, 1001)  # evaluation window [s]: the transient has decayed to ~4 %
+HARMONICS = ((1.0, 1.0), (0.5, 2.3))  # (amplitude, frequency / OMEGA_F); the second has the random phase
+
+
+def _sdof(theta, z):
+    """x'' + 2 zeta w x' + w^2 x = w_f^2 [cos(w_f t) + 0.5 cos(2.3 w_f t + theta)], x(0) = x'(0) = 0,
+    w = w_f exp(SIGMA_LN_K z / 2) (a lognormal stiffness): the closed form, per harmonic its
+    steady state plus the damped free vibration that cancels its initial values."""
+    w = OMEGA_F * np.exp(0.5 * SIGMA_LN_K * z)[:, None]
+    wd = w * np.sqrt(1 - ZETA**2)
+    t = T_WINDOW[None, :]
+    x = np.zeros((z.size, T_WINDOW.size))
+    for (a, ratio), phase in zip(HARMONICS, (np.zeros_like(theta), theta)):
+        om = ratio * OMEGA_F
+        amp = a / np.sqrt((w**2 - om**2) ** 2 + (2 * ZETA * w * om) ** 2)
+        lag = np.arctan2(2 * ZETA * w * om, w**2 - om**2)
+        th = phase[:, None]
+        c1 = -amp * np.cos(th - lag)
+        c2 = (amp * om * np.sin(th - lag) + ZETA * w * c1) / wd
+        x += amp * np.cos(om * t + th - lag) + np.exp(-ZETA * w * t) * (c1 * np.cos(wd * t) + c2 * np.sin(wd * t))
+    return x * OMEGA_F**2
+
+
+def test_sdof_closed_form_solves_its_equation():
+    theta, z = np.array([0.4, 2.0]), np.array([-1.0, 0.7])
+    x = _sdof(theta, z)
+    dt = T_WINDOW[1] - T_WINDOW[0]
+    w = OMEGA_F * np.exp(0.5 * SIGMA_LN_K * z)[:, None]
+    t = T_WINDOW[1:-1]
+    force = OMEGA_F**2 * (np.cos(OMEGA_F * t) + 0.5 * np.cos(2.3 * OMEGA_F * t + theta[:, None]))
+    acc = (x[:, 2:] - 2 * x[:, 1:-1] + x[:, :-2]) / dt**2
+    vel = (x[:, 2:] - x[:, :-2]) / (2 * dt)
+    resid = acc + 2 * ZETA * w * vel + w**2 * x[:, 1:-1] - force
+    assert np.max(np.abs(resid)) < 1e-2 * np.max(np.abs(acc))  # O(dt^2) truncation of the differences
+
+
+def test_pdem_with_a_random_stiffness_and_excitation_matches_monte_carlo():
+    """512 Sobol points in (theta, z) with their cell probabilities under the joint density (the
+    angle uniform on its circle, z standard normal): the PDEM extreme-value distribution of max |x|
+    over the window at its 10 / 50 / 90 % Monte Carlo quantiles agrees with 10^5 Monte Carlo samples
+    within 0.005, three times the Monte Carlo standard error at the median (0.0016; measured:
+    at most 0.0016)."""
+    from vtsafety.pdem import statistics
+    from vtsafety.pdem.evolution import GdeeSettings, Limit, evolve_index
+
+    rng = np.random.default_rng(7)
+    w_mc = np.concatenate([np.abs(_sdof(rng.random(10_000) * TWO_PI, rng.standard_normal(10_000))).max(axis=1)
+                           for _ in range(10)])
+    limits = np.quantile(w_mc, [0.1, 0.5, 0.9])
+    u = qmc.Sobol(2, scramble=True, rng=np.random.default_rng(3)).random_base2(9)
+    theta, z = u[:, :1] * TWO_PI, standard_coordinates(u[:, 1:], np.eye(1))
+    p, _ = joint_probabilities(theta, z, np.eye(1), seed=1, n_probe=1 << 20)
+    h = _sdof(theta[:, 0], z[:, 0])
+    w = np.abs(h).max(axis=1)
+    ev = evolve_index(h[:, ::50], p, w, -w, limit=Limit("absolute", np.nan, limits[1]),
+                      settings=GdeeSettings(n_grid=512))
+    g_pdem = statistics.cdf_at(ev.extreme_pdf, ev.extreme_grid.x_first, ev.extreme_grid.dx, limits)
+    g_mc = np.array([np.mean(w_mc <= b) for b in limits])
+    assert np.max(np.abs(g_pdem - g_mc)) < 0.005, (g_pdem, g_mc)
+    assert ev.first_passage == pytest.approx(g_pdem[1], abs=1e-12)
