@@ -6,7 +6,10 @@
 # Caution: with this wheel-rail pair (S1002CN on CHN60, 1353 mm back-to-back, equivalent conicity
 # about 0.015) the quasi-static curving offset (about -4.2 mm) sits where the single contact point
 # jumps across the tread (-4.3 mm); the contact chatters and the raw-signal extremes of H and
-# dP/P are dominated by it (docs/curved-track.md, "Known limitation") until two-point contact lands.
+# dP/P are dominated by it (docs/curved-track.md, "Known limitation").  contact.points: multi
+# removes the chatter on rigid track without irregularity, but not the raw step-rate extremes on
+# this slab track with irregularity (two samples, 300 m: H 66-69 kN with one point, 71-74 kN
+# with every point; dP/P of the outer wheels 0.90-1.00 in both), so this study keeps the default.
 name: curve-7000-350kmh
 description: R = 7000 m, 175 mm cant, 600 m transitions, 350 km/h, PDEM (Sobol), window in the circular curve
 line:

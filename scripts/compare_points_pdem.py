@@ -17,7 +17,8 @@ the comparison is paired.  Per index and speed it prints
 * the first-passage reliability P(W within the limit) of either model (the report's, from
   tables/reliability.csv) and the binomial noise sqrt(R (1 - R) / N) of such an estimate;
 * the largest further-point load (P2 channels, multi-point run) over the samples, to show how
-  often two-point contact occurred at all.
+  often two-point contact occurred at all (stored with ``output.channels: all``; ``--rerun K``
+  runs again, with every channel, the K samples whose wheelset lateral force changed most).
 """
 
 from __future__ import annotations
@@ -87,6 +88,8 @@ def compare(single: Path, multi: Path) -> dict:
             wb = _value(b["ext"][s, :, cb], b["ext_min"][s, :, cb], absolute)
             if absolute:
                 wa, wb = np.abs(wa), np.abs(wb)
+            if name == "wheelset_lateral_force" and s == 0:
+                out["_dH"] = np.where(ok, wb - wa, 0.0).tolist()
             w = p[ok] / p[ok].sum()
             ma, mb = float(np.sum(w * wa[ok])), float(np.sum(w * wb[ok]))
             se = float(np.sqrt(np.sum(w * (wa[ok] - ma) ** 2) / ok.sum()))
@@ -109,13 +112,42 @@ def compare(single: Path, multi: Path) -> dict:
     return out
 
 
+def rerun_two_point(multi: Path, res: dict, k: int) -> list[dict]:
+    """Run again the ``k`` samples of the first speed whose H extreme changed most, multi-point
+    model with every channel: their largest further-point load P2 and its wheel."""
+    from vtsafety.runner import STATUS_OK, VehicleTrackRunner
+    from vtsafety.samples import read_samples
+
+    a = _histories(multi)
+    samples = read_samples(multi / "samples.h5")
+    runner = VehicleTrackRunner(all_channels=True)
+    names = runner.channels(samples.scenario).names
+    p2 = [n for n in names if n.startswith("P2_")]
+    order = np.argsort(-np.abs(np.asarray(res["_dH"])))[:k]
+    out = []
+    for i in order:
+        result = runner.run(samples, int(i), float(a["speeds"][0]), p2)
+        if result[0] != STATUS_OK:
+            out.append({"sample": int(i), "failed": result[1]})
+            continue
+        ext = result[3]
+        out.append({"sample": int(i), "change_of_H_N": float(res["_dH"][i]),
+                    "largest_P2_kN": float(np.max(ext) / 1e3), "wheel": p2[int(np.argmax(ext))][3:]})
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("single", type=Path)
     ap.add_argument("multi", type=Path)
     ap.add_argument("--json", action="store_true", help="print one JSON line")
+    ap.add_argument("--rerun", type=int, default=0, metavar="K",
+                    help="run again the K samples whose H changed most, with every channel (P2)")
     args = ap.parse_args()
     res = compare(args.single, args.multi)
+    if args.rerun:
+        res["rerun"] = rerun_two_point(args.multi, res, args.rerun)
+    res.pop("_dH", None)
     if args.json:
         print(json.dumps(res))
         return
@@ -123,6 +155,12 @@ def main() -> None:
     for t in res.get("two_point", []):
         print(f"{t['speed_kmh']:g} km/h: {t['samples_with_P2_above_1kN']} samples with a further-point load above "
               f"1 kN, largest {t['largest_P2_kN']:.2f} kN")
+    for r in res.get("rerun", []):
+        if "failed" in r:
+            print(f"sample {r['sample']}: failed on the rerun ({r['failed']})")
+            continue
+        print(f"sample {r['sample']}: H changed by {r['change_of_H_N'] / 1e3:+.2f} kN, largest further-point "
+              f"load {r['largest_P2_kN']:.2f} kN ({r['wheel']})")
     print(f"{'index':24s} {'km/h':>5s} {'mean single':>12s} {'mean multi':>12s} {'change':>10s} {'noise':>10s} "
           f"{'z':>6s} {'max |dW|':>10s} {'R single':>9s} {'R multi':>9s} {'R noise':>8s}")
     for e in res["indices"]:
