@@ -52,15 +52,15 @@ KDTREE_MAX_DIM = 4
 
 
 @njit
-def _nearest_count_kernel(points_t, probes, period, periodic, counts):
+def _nearest_count_kernel(points_t, probes, periods, counts):
     """Add to ``counts`` the number of probes whose nearest point is each point.
 
     Parameters
     ----------
-    points_t : float64[d, n]    points, transposed (one row per coordinate) [rad]
-    probes : float64[m, d]      probe points [rad]
-    period : float              edge of the (periodic) domain [rad]
-    periodic : bool             minimum-image distance on the torus
+    points_t : float64[d, n]    points, transposed (one row per coordinate)
+    probes : float64[m, d]      probe points
+    periods : float64[d]        period of each coordinate (minimum-image distance on the torus
+                                where > 0; plain distance where 0)
     counts : int64[n]           incremented in place
 
     Returns
@@ -76,10 +76,11 @@ def _nearest_count_kernel(points_t, probes, period, periodic, counts):
         for q in range(d):
             pq = probes[j, q]
             row = points_t[q]
-            if periodic:
+            per = periods[q]
+            if per > 0.0:
                 for i in range(n):
                     t = abs(pq - row[i])
-                    t = min(t, period - t)
+                    t = min(t, per - t)
                     dist[i] += t * t
             else:
                 for i in range(n):
@@ -227,6 +228,7 @@ def voronoi_probabilities(
         raise ConfigError(f"method must be auto, kdtree or brute; got {method!r}")
     tree = cKDTree(pts, boxsize=period if periodic else None) if method == "kdtree" else None
     points_t = np.ascontiguousarray(pts.T)
+    periods = np.full(d, float(period) if periodic else 0.0)
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(PROBE_STREAM,)))
     counts = np.zeros(n, dtype=np.int64)
     done = 0
@@ -240,7 +242,7 @@ def voronoi_probabilities(
             _, idx = tree.query(probes, k=1)
             counts += np.bincount(idx, minlength=n)
         else:
-            _nearest_count_kernel(points_t, probes, float(period), bool(periodic), counts)
+            _nearest_count_kernel(points_t, probes, periods, counts)
         done += b
     P = counts / float(m)
     return P, math.sqrt(max(n - 1, 0) / m)

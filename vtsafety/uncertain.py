@@ -46,9 +46,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy import stats
 
-from vtsafety._jit import njit
 from vtsafety.errors import ConfigError
-from vtsafety.sampling import PROBE_BATCH, PROBE_STREAM, TWO_PI, probe_count
+from vtsafety.sampling import PROBE_BATCH, PROBE_STREAM, TWO_PI, _nearest_count_kernel, probe_count
 
 #: standard deviation of an angle uniform on [0, 2π) [rad]: the scale of the angles in the cells' space
 SIGMA_THETA = TWO_PI / math.sqrt(12.0)
@@ -138,36 +137,6 @@ def parameter_values(z, distributions) -> np.ndarray:
     return out
 
 
-@njit
-def _nearest_count_mixed(points_t, probes, periods, counts):
-    """Add to ``counts`` the number of probes whose nearest point is each point, with the
-    coordinate q periodic of period ``periods[q]`` where it is > 0 (minimum image), plain
-    otherwise.
-
-    points_t : float64[d, n]; probes : float64[m, d]; periods : float64[d]; counts : int64[n]
-    """
-    d, n = points_t.shape
-    dist = np.empty(n)
-    for j in range(probes.shape[0]):
-        for i in range(n):
-            dist[i] = 0.0
-        for q in range(d):
-            pq = probes[j, q]
-            row = points_t[q]
-            per = periods[q]
-            if per > 0.0:
-                for i in range(n):
-                    t = abs(pq - row[i])
-                    t = min(t, per - t)
-                    dist[i] += t * t
-            else:
-                for i in range(n):
-                    t = pq - row[i]
-                    dist[i] += t * t
-        counts[np.argmin(dist)] += 1
-    return 0
-
-
 def cell_space(theta, z) -> tuple[np.ndarray, np.ndarray]:
     """Coordinates of points in the cells' space, (θ / σ_θ, z), and the period of each coordinate
     (2π / σ_θ for the angles, 0 = not periodic for z); ``theta`` [n, d_theta], ``z`` [n, m]."""
@@ -224,7 +193,7 @@ def joint_probabilities(theta, z, factor, *, seed: int, n_probe: int | None = No
         probes = np.empty((b, d_theta + m))
         probes[:, :d_theta] = rng.random((b, d_theta)) * (TWO_PI / SIGMA_THETA)
         probes[:, d_theta:] = rng.standard_normal((b, m)) @ factor.T
-        _nearest_count_mixed(points_t, probes, periods, counts)
+        _nearest_count_kernel(points_t, probes, periods, counts)
         done += b
     return counts / float(mp), math.sqrt(max(n - 1, 0) / mp)
 

@@ -304,6 +304,18 @@ def _corners(tab, s, f, i, j):
     return tab[s, f, i, j], tab[s, f, i + 1, j], tab[s, f, i, j + 1], tab[s, f, i + 1, j + 1]
 
 
+@njit(inline="always")
+def _corner(k, u00, u10, u01, u11):
+    """Node ``k`` (0-3: 00, 10, 01, 11) of a cell's four values."""
+    if k == 0:
+        return u00
+    if k == 1:
+        return u10
+    if k == 2:
+        return u01
+    return u11
+
+
 @njit(refcount=False)
 def table_ridge(cm, side, slot, u0, uk, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """Ridge of the gap between the contact points at wheel abscissae ``u0`` (slot 0) and ``uk``
@@ -322,14 +334,8 @@ def table_ridge(cm, side, slot, u0, uk, y, z, phi, psi, rail_y, rail_z, rail_phi
     for k in range(5):
         if k == 0:
             uc = (1.0 - fx) * (1.0 - fy) * u00 + fx * (1.0 - fy) * u10 + (1.0 - fx) * fy * u01 + fx * fy * u11
-        elif k == 1:
-            uc = u00
-        elif k == 2:
-            uc = u10
-        elif k == 3:
-            uc = u01
         else:
-            uc = u11
+            uc = _corner(k - 1, u00, u10, u01, u11)
         if not lo < uc < hi:  # also skips NaN (a node without the slot)
             continue
         g, _, _, _, _, _ = _candidate(cm, side, uc, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
@@ -364,14 +370,7 @@ def table_slot(cm, side, slot, y, z, phi, psi, rail_y, rail_z, rail_phi):
         best_g, best_ur, best_px, best_py, best_pz, inside = 1.0e300, math.nan, math.nan, math.nan, math.nan, False
         best_u = math.nan
     for k in range(4):
-        if k == 0:
-            uc = u00
-        elif k == 1:
-            uc = u10
-        elif k == 2:
-            uc = u01
-        else:
-            uc = u11
+        uc = _corner(k, u00, u10, u01, u11)
         if not math.isfinite(uc):
             continue
         g, ur, px, py, pz, ins = _candidate(cm, side, uc, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
