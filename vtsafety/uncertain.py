@@ -199,8 +199,8 @@ def joint_probabilities(theta, z, factor, *, seed: int, n_probe: int | None = No
 
 
 def _bins(x, p, n_bins: int) -> np.ndarray:
-    """Bin index of each sample: equal-probability bins of ``x`` under the weights ``p`` (ties
-    kept together)."""
+    """Bin index of each sample: equal-probability bins of ``x`` under the weights ``p`` (a sample
+    goes to the bin holding the midpoint of its probability in the sorted order)."""
     order = np.argsort(x, kind="stable")
     cum = np.cumsum(p[order]) / np.sum(p)
     # the bin of a sample: by the probability mass below its midpoint
