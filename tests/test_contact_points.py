@@ -311,8 +311,8 @@ def _tight_curve(points):
 def test_a_tight_curve_runs_with_two_points_on_the_flanging_wheel():
     """The second bogie's leading wheelset (ws3) runs at -9 mm, where the outer (right) wheel's gap
     has its tread and flange-root valleys both under the rail: with multi-point contact its
-    further point carries 16-23 kN of the 69 kN wheel load over the whole curve, and the further-
-    point channels P2 say so; every other wheel touches at one point."""
+    further point carries 20-36 kN (mean 27 kN) of the 68 kN wheel load over the whole window, and
+    the further-point channels P2 say so; every other wheel touches at one point."""
     single, multi = _tight_curve("single"), _tight_curve("multi")
     assert not any(n.startswith("P2_") for n in single)
     p2 = multi["P2_w3R"]
@@ -322,11 +322,11 @@ def test_a_tight_curve_runs_with_two_points_on_the_flanging_wheel():
     # the wheel load follows the quasi-static balance of the curve: the same to 1 %
     assert np.mean(multi["P_w3R"]) == pytest.approx(np.mean(single["P_w3R"]), rel=0.01)
     # the leading wheelset, on one point in both models, is coupled to ws3 only through the bogies
-    # and the car body: its guidance force and Q/P agree to 2 % (measured 0.0 % and 0.3 %)
+    # and the car body: its guidance force and Q/P agree to 2 % (measured 0.09 % and 0.06 %)
     assert np.mean(multi["H_ws1"]) == pytest.approx(np.mean(single["H_ws1"]), rel=0.02)
     assert np.mean(multi["QP_w1R"]) == pytest.approx(np.mean(single["QP_w1R"]), rel=0.02)
     # ws3 shares its outer wheel's load between the flange root and the tread: it runs further out
-    # (measured -9.01 -> -9.15 mm) and its outer Q/P rises (0.075 -> 0.082); bands of twice the
+    # (measured -9.00 -> -9.09 mm) and its outer Q/P rises (0.060 -> 0.063); bands a few times the
     # measured change, to catch a sign error or a lost point
     dy = np.mean(multi["y_ws3"]) - np.mean(single["y_ws3"])
     dqp = np.mean(multi["QP_w3R"]) - np.mean(single["QP_w3R"])
