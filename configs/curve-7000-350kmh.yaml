@@ -9,7 +9,7 @@
 # dP/P are dominated by it (docs/curved-track.md, "Known limitation").  contact.points: multi
 # removes the chatter on rigid track without irregularity, but not the raw step-rate extremes on
 # this slab track with irregularity (two samples, 300 m: H 66-69 kN with one point, 71-74 kN
-# with every point; dP/P of the outer wheels 0.90-1.00 in both), so this study keeps the default.
+# with every point; dP/P of the outer wheels 0.88-1.00 in both), so this study keeps the default.
 name: curve-7000-350kmh
 description: R = 7000 m, 175 mm cant, 600 m transitions, 350 km/h, PDEM (Sobol), window in the circular curve
 line:
