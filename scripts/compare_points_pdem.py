@@ -41,7 +41,9 @@ def _histories(run: Path) -> dict:
         channels = [c.decode() if isinstance(c, bytes) else str(c) for c in f["channel"][()]]
         return {"channels": channels, "speeds": f["speed"][()], "ext": f["extreme_max"][()],
                 "ext_min": f["extreme_min"][()], "p": f["probability"][()], "status": f["status"][()],
-                "theta": f["theta"][()], "limit_upper": f["limit_upper"][()]}
+                "theta": f["theta"][()], "limit_upper": f["limit_upper"][()],
+                "limit_lower": f["limit_lower"][()],
+                "limit_kind": [k.decode() if isinstance(k, bytes) else str(k) for k in f["limit_kind"][()]]}
 
 
 def _reliability(run: Path) -> dict:
@@ -52,16 +54,9 @@ def _reliability(run: Path) -> dict:
     return rows
 
 
-def _value(ext_max, ext_min, kind_abs):
-    """The extreme value W of an index: the signed channel's largest magnitude for an absolute
-    (two-sided) index, else its maximum."""
-    if kind_abs:
-        return np.where(np.abs(ext_max) >= np.abs(ext_min), ext_max, ext_min)
-    return ext_max
-
-
 def compare(single: Path, multi: Path) -> dict:
     from vtsafety.indices import BY_NAME, PAPER_INDICES
+    from vtsafety.pdem.evolution import Limit, extreme_values
 
     a, b = _histories(single), _histories(multi)
     if not (np.array_equal(a["theta"], b["theta"]) and np.array_equal(a["p"], b["p"])):
@@ -83,18 +78,15 @@ def compare(single: Path, multi: Path) -> dict:
         for name in PAPER_INDICES:
             ix = BY_NAME[name]
             ca, cb = a["channels"].index(name), b["channels"].index(name)
-            absolute = ix.limit_kind == "absolute"
-            wa = _value(a["ext"][s, :, ca], a["ext_min"][s, :, ca], absolute)
-            wb = _value(b["ext"][s, :, cb], b["ext_min"][s, :, cb], absolute)
-            if absolute:
-                wa, wb = np.abs(wa), np.abs(wb)
+            limit = Limit(a["limit_kind"][ca], float(a["limit_lower"][ca]), float(a["limit_upper"][ca]))
+            wa = extreme_values(a["ext"][s, :, ca], a["ext_min"][s, :, ca], limit)
+            wb = extreme_values(b["ext"][s, :, cb], b["ext_min"][s, :, cb], limit)
             if name == "wheelset_lateral_force" and s == 0:
                 out["_dH"] = np.where(ok, wb - wa, 0.0).tolist()
             w = p[ok] / p[ok].sum()
             ma, mb = float(np.sum(w * wa[ok])), float(np.sum(w * wb[ok]))
             se = float(np.sqrt(np.sum(w * (wa[ok] - ma) ** 2) / ok.sum()))
             d = wb[ok] - wa[ok]
-            limit = float(a["limit_upper"][ca])
             rel_a = ra.get((name, entry_speed), {})
             rel_b = rb.get((name, entry_speed), {})
             r_a = float(rel_a.get("first_passage_reliability", "nan") or "nan")
@@ -105,8 +97,8 @@ def compare(single: Path, multi: Path) -> dict:
                 "mean_single": ma, "mean_multi": mb, "change": mb - ma, "noise": se,
                 "z": (mb - ma) / se if se > 0 else float("nan"),
                 "largest_sample_change": float(np.max(np.abs(d))),
-                "samples_changed_over_1pct_of_limit": int(np.sum(np.abs(d) > 0.01 * abs(limit))),
-                "limit": limit, "reliability_single": r_a, "reliability_multi": r_b,
+                "samples_changed_over_1pct_of_limit": int(np.sum(np.abs(d) > 0.01 * abs(limit.upper))),
+                "limit": limit.upper, "reliability_single": r_a, "reliability_multi": r_b,
                 "reliability_noise": float(np.sqrt(max(r_mid * (1 - r_mid), 1.0 / n) / n)),
             })
     return out
