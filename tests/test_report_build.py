@@ -90,7 +90,7 @@ def _validator():
 def test_page_has_every_section(files):
     page = (files["report"] / "index.html").read_text()
     for sid, title in SECTIONS:
-        if sid == "line":  # tangent track here: no line section (see the curved-line test)
+        if sid in ("line", "sensitivity"):  # tangent track and nothing uncertain here (see their own tests)
             assert f'<section id="{sid}">' not in page
             continue
         assert f'<section id="{sid}">' in page, sid
@@ -119,7 +119,7 @@ def test_markdown_page_has_every_section(files, tmp_path):
     page = (out / "index.md").read_text()
     assert not (out / "index.html").exists()
     for sid, title in SECTIONS:
-        if sid not in ("comparison", "line"):  # no --compare here, tangent track
+        if sid not in ("comparison", "line", "sensitivity"):  # no --compare here, tangent track, nothing uncertain
             assert f"## {title}" in page, title
     assert "## Comparison" not in page
     _validator().validate(_summary(out))

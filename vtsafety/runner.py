@@ -36,6 +36,31 @@ SPERLING_SCALARS = (
     ("sperling_vertical", "", "Sperling ride index W_z, vertical, at the reference floor point (max over 5 s segments)"),
     ("sperling_lateral", "", "Sperling ride index W_z, lateral, at the reference floor point (max over 5 s segments)"),
 )
+#: Amplitude of the per-sample equivalent conicity [m] (UIC 519's reference amplitude)
+CONICITY_AMPLITUDE = 0.003
+CONICITY_SCALAR = ("equivalent_conicity", "",
+                   "Equivalent conicity of the sample's wheel-rail pair (UIC 519 kinematic wavelength, 3 mm amplitude)")
+#: Models and contact models a worker keeps (a chunk runs one point at its speeds in a row)
+MODEL_CACHE = 2
+CONTACT_CACHE = 4
+
+
+def _contact_key(scenario: Scenario) -> str:
+    """What the contact model depends on: the contact section, the wheel's nominal geometry and the
+    rail's shear-centre depth."""
+    import json
+
+    g = scenario.vehicle.geometry
+    return json.dumps([scenario.contact.model_dump(mode="json"), g.wheel_radius, g.contact_half_spacing,
+                       scenario.track.rail.shear_centre_depth], sort_keys=True)
+
+
+def _remember(cache: dict, key, value, size: int):
+    cache.pop(key, None)
+    cache[key] = value
+    while len(cache) > size:
+        cache.pop(next(iter(cache)))
+    return value
 
 
 class VehicleTrackRunner:
@@ -46,6 +71,7 @@ class VehicleTrackRunner:
     """
 
     _cache: dict = {}
+    _contacts: dict = {}
 
     def __init__(self, all_channels: bool = False):
         self.all_channels = all_channels
@@ -66,18 +92,46 @@ class VehicleTrackRunner:
             names=names,
             units=tuple(units[n] for n in names),
             descriptions=tuple(descriptions[n] for n in names),
-            scalars=SPERLING_SCALARS,
+            scalars=SPERLING_SCALARS + ((CONICITY_SCALAR,) if scenario.uncertain is not None else ()),
         )
 
-    def model(self, samples: SampleSet):
-        key = samples.sha256
+    def model(self, samples: SampleSet, k: int | None = None):
+        """The coupled model of the sample set, or of point ``k`` when parameters are uncertain
+        (built from the point's scenario; its contact model is shared by every point of the same
+        contact geometry)."""
+        from vtsafety.study import build_model
+
+        if not samples.has_parameters or k is None:
+            key = (samples.sha256, None)
+            model = self._cache.get(key)
+            if model is None:
+                model = _remember(self._cache, key, build_model(samples.scenario), MODEL_CACHE)
+            return model
+        key = (samples.sha256, k)
         model = self._cache.get(key)
         if model is None:
-            from vtsafety.study import build_model
-
-            self._cache.clear()
-            model = self._cache[key] = build_model(samples.scenario)
+            scenario = samples.point_scenario(k)
+            model = _remember(self._cache, key, build_model(scenario, contact=self.contact(scenario)), MODEL_CACHE)
         return model
+
+    def contact(self, scenario: Scenario):
+        """The contact model of a scenario, built once per distinct contact geometry."""
+        from vtsafety.study import contact_model
+
+        key = _contact_key(scenario)
+        cm = self._contacts.get(key)
+        return cm if cm is not None else _remember(self._contacts, key, contact_model(scenario), CONTACT_CACHE)
+
+    def conicity(self, scenario: Scenario) -> float:
+        """Equivalent conicity of the scenario's wheel-rail pair (cached with its contact model)."""
+        from vtsafety.contact.characterise import equivalent_conicity
+
+        key = ("conicity", _contact_key(scenario))
+        value = self._contacts.get(key)
+        if value is None:
+            value = _remember(self._contacts, key, float(equivalent_conicity(self.contact(scenario), CONICITY_AMPLITUDE)),
+                              4 * CONTACT_CACHE)
+        return value
 
     def check(self, samples: SampleSet) -> None:
         """Build the model once in the parent and refuse a scenario it cannot run (e.g. a time step
@@ -115,14 +169,17 @@ class VehicleTrackRunner:
         from vtsafety import dynamics
         from vtsafety.study import irregularity_grid
 
-        model = self.model(samples)
+        model = self.model(samples, k)
+        known = {}
+        if samples.scenario.uncertain is not None:  # a property of the pair: kept even if the run fails
+            known[CONICITY_SCALAR[0]] = self.conicity(samples.point_scenario(k))
         x = irregularity_grid(samples.scenario)
         rail = samples.rail_irregularity(k, x)
         result = dynamics.run_sample(model, x=x, rail_irregularity=rail, speed=speed)
         if result.status != dynamics.RUN_OK:
-            return result.status, result.reason or f"status {result.status}", None, None, None
+            return result.status, result.reason or f"status {result.status}", None, None, None, known
         index = [model.channels.index(c) for c in channels]
-        scalars = {"sperling_vertical": result.sperling_vertical, "sperling_lateral": result.sperling_lateral}
+        scalars = {"sperling_vertical": result.sperling_vertical, "sperling_lateral": result.sperling_lateral, **known}
         return STATUS_OK, "", result.histories[index], result.extreme_max[index], result.extreme_min[index], scalars
 
 

@@ -18,7 +18,16 @@ dataset            dims                            units      content
 ``probability``    point                           -          assigned probability P_k (sum 1)
 ``mapping``        component, xy, frequency        -          the fixed random one-to-one mapping
 ``sigma``          component, frequency            m          amplitudes sigma_k of the series
+``parameter``      parameter                       -          scenario paths of the uncertain parameters
+``parameter_value`` point, parameter               see units  each point's parameter values (SI)
+``parameter_units`` parameter                      -          SI unit of each parameter
+``parameter_z``    point, parameter                -          their standard normal coordinates z = L Φ⁻¹(u)
 =================  ==============================  =========  ===========================================
+
+The four ``parameter*`` datasets exist only for a scenario with an ``uncertain`` section: its
+points then lie in 8 + m dimensions (the first eight the irregularity's angles, the others the
+parameters, :mod:`vtsafety.uncertain`), and ``probability`` is the Voronoi-cell probability under
+the joint density, not the uniform one.
 
 Root attributes also hold ``sampling_method`` (sobol | mc), ``synthesis`` (random_function |
 random_phase), ``n_points``, ``probability_rel_error``, ``seed`` and ``synthesis_origin_m`` (the
@@ -59,10 +68,39 @@ class SampleSet:
     probability_rel_error: float
     sha256: str
     measured: np.ndarray | None = None  # float64[5, n]: mileage [m] + the four components [m]
+    parameter_names: tuple[str, ...] = ()  # scenario paths of the uncertain parameters
+    parameter_units: tuple[str, ...] = ()  # their SI units
+    parameter_value: np.ndarray | None = None  # float64[n_point, n_parameter] (SI)
+    parameter_z: np.ndarray | None = None  # float64[n_point, n_parameter] standard normal coordinates
 
     @property
     def n_points(self) -> int:
         return int(self.theta.shape[0])
+
+    @property
+    def has_parameters(self) -> bool:
+        return bool(self.parameter_names)
+
+    def point_scenario(self, k: int) -> Scenario:
+        """The deterministic scenario of point ``k``: the scenario with the point's parameter values
+        (the scenario itself when nothing is uncertain)."""
+        if not self.has_parameters:
+            return self.scenario
+        if not 0 <= k < self.n_points:
+            raise IndexError(f"point {k} is outside 0..{self.n_points - 1}")
+        return with_parameters(self.scenario, self.parameter_names, self.parameter_value[k])
+
+    def limits(self) -> dict[str, float]:
+        """The safety limits of the study: the scenario's, or with uncertain parameters the lowest
+        over the points (a limit that depends on a parameter, e.g. the 10 kN + P0/3 rule on the
+        car-body mass, is taken at its strictest, never at a point's own more lenient value)."""
+        if not self.has_parameters:
+            return self.scenario.limits()
+        out: dict[str, float] = {}
+        for k in range(self.n_points):
+            for name, value in self.point_scenario(k).limits().items():
+                out[name] = min(out.get(name, value), value)
+        return out
 
     def grid(self):
         """The frequency grid as the synthesis library's :class:`FrequencyGrid`."""
@@ -107,6 +145,53 @@ class SampleSet:
         from vtsafety.irregularity.synthesis import rail_inputs
 
         return rail_inputs(self.irregularity(k, x))
+
+
+def with_parameters(scenario: Scenario, names, values) -> Scenario:
+    """``scenario`` with the fields at the dotted paths ``names`` set to ``values`` (SI) and no
+    ``uncertain`` section: a deterministic scenario, validated again."""
+    data = scenario.model_dump(mode="json")
+    data.pop("uncertain", None)
+    for path, value in zip(names, values):
+        node = data
+        *parents, leaf = path.split(".")
+        for part in parents:
+            node = node[part]
+        node[leaf] = float(value)
+    return Scenario.model_validate(data)
+
+
+def _parameter_points(scenario: Scenario, n: int, method: str, points_seed: int, probe_seed: int):
+    """Points in 8 + m dimensions: angles [n, 8], parameter values and standard normal
+    coordinates [n, m], probabilities under the joint density and their relative error."""
+    from vtsafety import sampling, uncertain
+    from vtsafety.errors import ConfigError
+
+    unc = scenario.uncertain
+    m = len(unc.parameters)
+    factor = uncertain.correlation_factor(unc.correlation, m)
+    if method == "sobol":
+        pts = sampling.sobol_points(n, seed=points_seed, dim=8 + m)
+    else:
+        pts = sampling.mc_points(n, seed=points_seed, dim=8 + m)
+    theta = np.ascontiguousarray(pts[:, :8])
+    # the unit-cube coordinates of the parameters; never exactly 0 or 1 (infinite z)
+    u = np.clip(pts[:, 8:] / sampling.TWO_PI, 2.0**-53, 1.0 - 2.0**-53)
+    z = uncertain.standard_coordinates(u, factor)
+    values = uncertain.parameter_values(z, unc.distributions())
+    if method == "sobol":
+        probability, rel_error = uncertain.joint_probabilities(
+            theta, z, factor, seed=probe_seed, rel_error=scenario.sampling.probability_accuracy)
+    else:
+        probability, rel_error = sampling.mc_probabilities(n), 0.0
+    names = unc.names()
+    for k in range(n):
+        try:
+            with_parameters(scenario, names, values[k])
+        except Exception as exc:  # a cross-field rule the single bounds could not see
+            raise ConfigError(f"[uncertain] point {k} ({', '.join(f'{p} = {v:g}' for p, v in zip(names, values[k]))}) "
+                              f"gives an invalid scenario: {exc}") from None
+    return theta, values, z, probability, rel_error
 
 
 def measured_offset(scenario: Scenario, mileage: np.ndarray) -> float:
@@ -177,7 +262,14 @@ def create_sample_set(scenario: Scenario, *, points: int | None = None, method: 
     seq = np.random.SeedSequence(cfg.seed)
     mapping_seed, points_seed, probe_seed = (int(s.generate_state(1, np.uint64)[0]) for s in seq.spawn(3))
     mapping = synthesis.random_mapping(mapping_seed, grid.f.size)
-    if cfg.method == "sobol":
+    extra = {}
+    if scenario.uncertain is not None:
+        theta, values, z, probability, rel_error = _parameter_points(scenario, cfg.points, cfg.method,
+                                                                     points_seed, probe_seed)
+        synthesis_kind = "random_function" if cfg.method == "sobol" else "random_phase"
+        extra = dict(parameter_names=scenario.uncertain.names(), parameter_units=scenario.uncertain.units(),
+                     parameter_value=np.ascontiguousarray(values), parameter_z=np.ascontiguousarray(z))
+    elif cfg.method == "sobol":
         theta = sampling.sobol_points(cfg.points, seed=points_seed)
         probability, rel_error = sampling.voronoi_probabilities(
             theta, seed=probe_seed, rel_error=cfg.probability_accuracy
@@ -202,6 +294,7 @@ def create_sample_set(scenario: Scenario, *, points: int | None = None, method: 
         sigma=np.ascontiguousarray(sigma, dtype=np.float64),
         probability_rel_error=float(rel_error),
         sha256=h5io.sha256_text(yaml_text),
+        **extra,
     )
 
 
@@ -239,10 +332,35 @@ def write_samples(samples: SampleSet, path: str | Path, *, force: bool = False) 
                          description="Fixed one-to-one random mapping of the cas-basis index onto the frequencies")
         h5io.add_dataset(f, "sigma", samples.sigma, units="m", dims=("component", "frequency"),
                          description="Amplitudes sigma_k = sqrt(S(f_k) df) of the series per component")
+        if samples.has_parameters:
+            write_parameters(f, samples)
         if samples.measured is not None:
             h5io.add_dataset(f, "measured", samples.measured, units="m", dims=("measured_row", "measured_sample"),
                              description="Measured irregularity: row 0 mileage, rows 1-4 the four components")
     return path
+
+
+def write_parameters(f, samples: SampleSet) -> None:
+    """The ``parameter*`` datasets of a sample set with uncertain parameters (samples.h5 and
+    histories.h5 alike)."""
+    h5io.add_dimension(f, "parameter", np.array(samples.parameter_names, dtype=h5io.STRING_DTYPE), units="",
+                       description="Uncertain parameters, by their scenario path")
+    h5io.add_dataset(f, "parameter_units", np.array(samples.parameter_units, dtype=h5io.STRING_DTYPE), units="",
+                     dims=("parameter",), description="SI unit of each uncertain parameter")
+    h5io.add_dataset(f, "parameter_value", samples.parameter_value, units="see parameter_units",
+                     dims=("point", "parameter"), description="Value of each uncertain parameter at each point (SI)")
+    h5io.add_dataset(f, "parameter_z", samples.parameter_z, units="", dims=("point", "parameter"),
+                     description="Standard normal coordinates z = L Phi^-1(u) of the parameters (Nataf model)")
+
+
+def read_parameters(f) -> dict:
+    """The SampleSet fields of the ``parameter*`` datasets of an open file ({} when there are none)."""
+    if "parameter" not in f:
+        return {}
+    return dict(parameter_names=tuple(str(v) for v in f["parameter"].asstr()[()]),
+                parameter_units=tuple(str(v) for v in f["parameter_units"].asstr()[()]),
+                parameter_value=f["parameter_value"][()].astype(np.float64),
+                parameter_z=f["parameter_z"][()].astype(np.float64))
 
 
 def read_samples(path: str | Path) -> SampleSet:
@@ -268,6 +386,7 @@ def read_samples(path: str | Path) -> SampleSet:
                 probability_rel_error=float(f.attrs["probability_rel_error"]),
                 sha256=str(f.attrs["scenario_sha256"]),
                 measured=f["measured"][()] if "measured" in f else None,
+                **read_parameters(f),
             )
         except (KeyError, OSError, RuntimeError, ValueError) as exc:
             raise StoreError(f"{path}: damaged samples file ({exc})") from None
@@ -299,4 +418,4 @@ def export_irregularity_csv(samples: SampleSet, k: int, path: str | Path | None,
 
 
 __all__ = ["COMPONENTS", "SampleSet", "VARIABLES", "create_sample_set", "export_irregularity_csv",
-           "read_samples", "write_samples"]
+           "read_samples", "with_parameters", "write_samples"]

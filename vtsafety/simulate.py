@@ -39,7 +39,7 @@ from vtsafety.errors import ConfigError, StoreError
 from vtsafety.indices import LIMIT_KINDS
 from vtsafety.io import hdf5 as h5io
 from vtsafety.runner import STATUS_FAILED, STATUS_NOT_RUN, STATUS_OK, ChannelSpec, VehicleTrackRunner
-from vtsafety.samples import VARIABLES, SampleSet, read_samples
+from vtsafety.samples import VARIABLES, SampleSet, read_samples, write_parameters
 from vtsafety.study import output_positions
 
 #: Root attribute ``extremes`` of histories.h5: how ``extreme_max``/``extreme_min`` were taken
@@ -95,8 +95,10 @@ def _run_chunk(ctx: _Context, tasks: Sequence[tuple[int, int]]) -> list[SampleOu
             last = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
             where = f" at {Path(last.filename).name}:{last.lineno}" if last else ""
             status, reason, hist, emax, emin = STATUS_FAILED, f"{type(exc).__name__}: {exc}{where}", None, None, None
+        if status != STATUS_OK and scalars:  # a failure's Sperling values mean nothing; what it knew before, does
+            scalars = {n: v for n, v in scalars.items() if n not in ("sperling_vertical", "sperling_lateral")}
         out.append(SampleOutcome(speed_index, k, status, reason, hist, emax, emin, time.perf_counter() - start,
-                                 scalars if status == STATUS_OK else None))
+                                 scalars))
     return out
 
 
@@ -106,7 +108,7 @@ def _run_chunk(ctx: _Context, tasks: Sequence[tuple[int, int]]) -> list[SampleOu
 def _create_histories(path: Path, samples: SampleSet, speeds: Sequence[float], spec: ChannelSpec,
                       positions: np.ndarray) -> None:
     scenario = samples.scenario
-    limits = scenario.limits()
+    limits = samples.limits()
     n_s, n_p, n_c, n_x = len(speeds), samples.n_points, len(spec.names), positions.size
     compression = "gzip" if scenario.output.compression else None
     with h5io.create_file(path) as f:
@@ -121,6 +123,8 @@ def _create_histories(path: Path, samples: SampleSet, speeds: Sequence[float], s
         h5io.add_dimension(f, "variable", np.array(VARIABLES, dtype=h5io.STRING_DTYPE), units="", description="Random variables")
         h5io.add_dataset(f, "probability", samples.probability, units="", dims=("point",), description="Assigned probability P_k")
         h5io.add_dataset(f, "theta", samples.theta, units="rad", dims=("point", "variable"), description="Representative points theta_k")
+        if samples.has_parameters:
+            write_parameters(f, samples)
         # one chunk per sample and channel: evolve reads one channel at a time, and each chunk's
         # checksum is verified once per read of that channel, not once for every channel
         h5io.add_dataset(f, "histories", shape=(n_s, n_p, n_c, n_x), dtype="f8", fillvalue=np.nan,
@@ -231,9 +235,10 @@ class _HistoriesWriter:
                         self.data["histories"][o.speed_index, o.point] = o.histories
                         self.data["extreme_max"][o.speed_index, o.point] = o.extreme_max
                         self.data["extreme_min"][o.speed_index, o.point] = o.extreme_min
-                        for name, value in (o.scalars or {}).items():
-                            if name in self.scalars:
-                                self.scalars[name][o.speed_index, o.point] = value
+                    # a failed sample keeps the scalars known before it ran (its equivalent conicity)
+                    for name, value in (o.scalars or {}).items():
+                        if name in self.scalars:
+                            self.scalars[name][o.speed_index, o.point] = value
             except (OSError, RuntimeError, ValueError) as exc:
                 raise h5io.write_failed(self.path, exc) from None
             self._flush()  # the data are on disk before any status vouches for them
@@ -543,7 +548,7 @@ def _rebuild(source: Path, partial: Path, samples: SampleSet, speeds, spec: Chan
                     reason = reason.decode("utf-8", errors="replace") if isinstance(reason, bytes) else str(reason)
                     batch.append(SampleOutcome(int(s), int(k), state, reason, hist, emax[s, k], emin[s, k],
                                                float(wall[s, k]),
-                                               {n: v[s, k] for n, v in scalars.items()} if hist is not None else None))
+                                               {n: v[s, k] for n, v in scalars.items()}))
                     if len(batch) == 64:
                         writer.write(batch)
                         batch = []

@@ -148,12 +148,14 @@ def line_model(scenario: Scenario):
     return build_line(scenario.line_knots(), rail_spacing=scenario.line.rail_spacing, rounding=scenario.line.rounding)
 
 
-def build_model(scenario: Scenario):
-    """The coupled vehicle-track model of a scenario (built once per process, then reused)."""
+def build_model(scenario: Scenario, *, contact=None):
+    """The coupled vehicle-track model of a scenario (built once per process, then reused);
+    ``contact`` a contact model already built for the same contact geometry."""
     from vtsafety import dynamics
 
     return dynamics.build_model(
-        vehicle_params(scenario), track=track_params(scenario), contact=contact_model(scenario),
+        vehicle_params(scenario), track=track_params(scenario),
+        contact=contact_model(scenario) if contact is None else contact,
         solver=solver_params(scenario), evaluation=evaluation_params(scenario), line=line_model(scenario),
     )
 

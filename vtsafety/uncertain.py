@@ -137,6 +137,15 @@ def parameter_values(z, distributions) -> np.ndarray:
     return out
 
 
+def parameter_quantiles(dist: Distribution, z: float) -> tuple[float, float]:
+    """Values of the distribution at the standard normal quantiles −z and +z (the bounds
+    themselves for a bounded family): the range a sample set can reach."""
+    if dist.kind in ("uniform", "truncated_normal"):
+        return float(dist.low), float(dist.high)
+    d = dist.frozen()
+    return float(d.ppf(stats.norm.cdf(-z))), float(d.isf(stats.norm.sf(z)))
+
+
 def cell_space(theta, z) -> tuple[np.ndarray, np.ndarray]:
     """Coordinates of points in the cells' space, (θ / σ_θ, z), and the period of each coordinate
     (2π / σ_θ for the angles, 0 = not periodic for z); ``theta`` [n, d_theta], ``z`` [n, m]."""
@@ -282,6 +291,62 @@ def conditional_reliability(x, within, p, *, n_bins: int = 5) -> ConditionalReli
     return ConditionalReliability(edges, prob, rel, count)
 
 
+class Sensitivity(NamedTuple):
+    """Sensitivity of one index's extreme value W to each parameter (arrays over parameters)."""
+
+    first_order_extreme: np.ndarray  # float64[m] S_j of W over the finished samples
+    first_order_exceedance: np.ndarray  # float64[m] S_j of the exceedance indicator (failed = 1); NaN: no variance
+    edges: np.ndarray  # float64[m, n_bins + 1] bin edges (sample range of each bin)
+    probability: np.ndarray  # float64[m, n_bins]
+    reliability: np.ndarray  # float64[m, n_bins] P(W within the limit | bin), failed samples exceed
+    count: np.ndarray  # int64[m, n_bins]
+
+
+def default_bins(n: int) -> int:
+    """Bins of the conditional reliability: 5, fewer below 50 samples (about 10 per bin)."""
+    return int(min(5, max(2, n // 10)))
+
+
+def sensitivity(x, extreme, within, p, *, n_bins: int | None = None) -> Sensitivity:
+    """First-order indices and conditional reliabilities of one index from the study's samples.
+
+    Parameters
+    ----------
+    x : float64[n, m]
+        Parameter values of every sample.
+    extreme : float64[n]
+        The sample's extreme value W; NaN where the sample did not finish.
+    within : bool[n]
+        W within the limit (False for a sample that did not finish: it counts as exceedance).
+    p : float64[n]
+        Sample probabilities.
+    """
+    x = np.asarray(x, dtype=float)
+    n, m = x.shape
+    extreme = np.asarray(extreme, dtype=float)
+    within = np.asarray(within, dtype=bool)
+    p = np.asarray(p, dtype=float)
+    nb = default_bins(n) if n_bins is None else int(n_bins)
+    fin = np.isfinite(extreme)
+    s_w = np.full(m, np.nan)
+    s_e = np.full(m, np.nan)
+    exceed = (~within).astype(float)
+    q = float(np.sum(p * exceed) / np.sum(p))
+    edges = np.full((m, nb + 1), np.nan)
+    prob = np.zeros((m, nb))
+    rel = np.full((m, nb), np.nan)
+    count = np.zeros((m, nb), dtype=np.int64)
+    for j in range(m):
+        if fin.sum() >= 4 and np.sum(p[fin]) > 0:
+            s_w[j] = first_order_index(x[fin, j], extreme[fin], p[fin])
+        if 0.0 < q < 1.0:
+            s_e[j] = first_order_index(x[:, j], exceed, p)
+        cr = conditional_reliability(x[:, j], within, p, n_bins=nb)
+        edges[j], prob[j], rel[j], count[j] = cr
+    return Sensitivity(s_w, s_e, edges, prob, rel, count)
+
+
 __all__ = ["DISTRIBUTIONS", "SIGMA_THETA", "ConditionalReliability", "Distribution", "cell_space",
            "conditional_reliability", "correlation_factor", "first_order_index", "joint_probabilities",
-           "parameter_values", "standard_coordinates"]
+           "default_bins", "parameter_quantiles", "parameter_values", "sensitivity", "standard_coordinates",
+           "Sensitivity"]

@@ -205,6 +205,8 @@ def load_scenario(path: str | Path) -> Scenario:
 def scenario_to_yaml(scenario: Scenario) -> str:
     """The fully resolved scenario (all defaults, SI numbers) as YAML text; it validates again."""
     data = scenario.model_dump(mode="json")
+    if data.get("uncertain") is None:
+        data.pop("uncertain", None)  # scenarios without uncertain parameters keep their text (and hash)
     return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
 
 

@@ -779,6 +779,183 @@ class Output(Section):
     compression: bool = Field(True, description="gzip+shuffle compression of the histories [-]")
 
 
+# ------------------------------------------------------------------------------------- uncertain
+
+#: Sections whose numbers may be uncertain parameters: the physical system
+UNCERTAIN_SECTIONS = ("vehicle", "track", "contact")
+#: Fields that cannot be: they set the run's layout or the track model's discretisation
+UNCERTAIN_FIXED = {
+    "vehicle.geometry.half_bogie_distance": "it sets the run layout and the floor measuring points",
+    "vehicle.geometry.half_wheelbase": "it sets the run layout",
+    "track.end_margin": "it is a discretisation setting, not a property of the track",
+    "track.window_length": "it is a discretisation setting, not a property of the track",
+    "track.window_step": "it is a discretisation setting, not a property of the track",
+}
+#: Standard normal quantile at which an unbounded distribution must still lie in its field's range
+#: (Φ(−6) ≈ 1e-9: far beyond the outermost point of any feasible sample set)
+UNCERTAIN_TAIL_Z = 6.0
+
+
+def uncertain_field(path: str):
+    """The scenario field a dotted ``path`` names: ``(FieldInfo, dimension)``; a ValueError that
+    says why when it cannot be an uncertain parameter."""
+    parts = path.split(".")
+    if parts[0] not in UNCERTAIN_SECTIONS:
+        raise ValueError(f"{path!r}: uncertain parameters live in {', '.join(UNCERTAIN_SECTIONS)} "
+                         "(e.g. vehicle.primary.kz, contact.flange_back_distance)")
+    if path in UNCERTAIN_FIXED:
+        raise ValueError(f"{path} cannot be uncertain: {UNCERTAIN_FIXED[path]}")
+    model = Scenario
+    for i, part in enumerate(parts):
+        field = model.model_fields.get(part)
+        if field is None:
+            where = ".".join(parts[:i]) or "the scenario"
+            raise ValueError(f"{path!r}: {where} has no field {part!r} (it has: {', '.join(model.model_fields)})")
+        if i < len(parts) - 1:
+            nxt = field.annotation
+            if not (isinstance(nxt, type) and issubclass(nxt, BaseModel)):
+                raise ValueError(f"{path!r}: {'.'.join(parts[:i + 1])} is a value, not a section")
+            model = nxt
+    if field.annotation is not float:
+        raise ValueError(f"{path!r} is not a number field (only numbers can be uncertain; it is "
+                         f"{getattr(field.annotation, '__name__', field.annotation)})")
+    dimension = (field.json_schema_extra or {}).get("x-dimension", "dimensionless")
+    return field, dimension
+
+
+def _field_range_problem(field, low: float, high: float) -> str | None:
+    """Why values in [low, high] break the field's own bounds (None when they do not)."""
+    import annotated_types as at
+
+    for m in field.metadata:
+        if isinstance(m, at.Gt) and not low > m.gt:
+            return f"must stay > {m.gt:g}"
+        if isinstance(m, at.Ge) and not low >= m.ge:
+            return f"must stay >= {m.ge:g}"
+        if isinstance(m, at.Lt) and not high < m.lt:
+            return f"must stay < {m.lt:g}"
+        if isinstance(m, at.Le) and not high <= m.le:
+            return f"must stay <= {m.le:g}"
+    return None
+
+
+class UncertainParameter(Section):
+    """One uncertain parameter: a number of the vehicle, track or contact sections and its
+    distribution (the values in the field's own unit, or as '<number> <unit>' strings)."""
+
+    path: str = Field(..., description="Dotted scenario path of the parameter, e.g. vehicle.primary.kz [-]")
+    distribution: Literal["normal", "lognormal", "uniform", "truncated_normal"] = Field(
+        ..., description="normal, lognormal (mean and std of the value itself), uniform (low, high) or "
+                         "truncated_normal (mean and std of the parent normal, low, high) [-]")
+    mean: Optional[float] = Field(None, description="Mean (normal, lognormal, truncated_normal), in the field's unit [-]")
+    std: Optional[float] = Field(None, description="Standard deviation, in the field's unit (or give cov) [-]", gt=0)
+    cov: Optional[float] = Field(None, description="Coefficient of variation std/mean, instead of std [-]", gt=0, le=2)
+    low: Optional[float] = Field(None, description="Lower bound (uniform, truncated_normal), in the field's unit [-]")
+    high: Optional[float] = Field(None, description="Upper bound (uniform, truncated_normal), in the field's unit [-]")
+    source: str = Field("", description="Where the distribution comes from: a citation, or 'assumed' with the reason [-]")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _units(cls, data):
+        if not isinstance(data, dict) or not isinstance(data.get("path"), str):
+            return data
+        try:
+            _field, dimension = uncertain_field(data["path"].strip())
+        except ValueError:
+            return data  # reported by the path validator, at the path
+        out = dict(data)
+        for key in ("mean", "std", "low", "high"):
+            if key in out and out[key] is not None:
+                out[key] = to_si(out[key], dimension)
+        return out
+
+    @field_validator("path")
+    @classmethod
+    def _path(cls, value: str) -> str:
+        uncertain_field(value)
+        return value
+
+    @model_validator(mode="after")
+    def _complete(self):
+        import math
+
+        from vtsafety.uncertain import parameter_quantiles
+
+        kind = self.distribution
+        if self.std is not None and self.cov is not None:
+            raise ValueError("give std or cov, not both")
+        if kind in ("normal", "lognormal", "truncated_normal"):
+            if self.mean is None or (self.std is None and self.cov is None):
+                raise ValueError(f"{kind} needs mean and std (or cov)")
+            if self.cov is not None and not self.mean > 0:
+                raise ValueError("cov needs a mean > 0")
+        elif self.mean is not None or self.std is not None or self.cov is not None:
+            raise ValueError("uniform takes low and high only")
+        if kind in ("uniform", "truncated_normal"):
+            if self.low is None or self.high is None:
+                raise ValueError(f"{kind} needs low and high")
+            if not self.low < self.high:
+                raise ValueError(f"low {self.low:g} must be below high {self.high:g}")
+        elif self.low is not None or self.high is not None:
+            raise ValueError(f"{kind} takes no bounds (use truncated_normal for a bounded normal)")
+        dist = self.distribution_spec()
+        dist.check(self.path)
+        lo, hi = parameter_quantiles(dist, UNCERTAIN_TAIL_Z)
+        field, _dimension = uncertain_field(self.path)
+        problem = _field_range_problem(field, lo, hi)
+        if problem is not None:
+            tail = "" if kind in ("uniform", "truncated_normal") else (
+                f" (its {math.erfc(UNCERTAIN_TAIL_Z / math.sqrt(2)) / 2:.0e} quantiles; use truncated_normal or lognormal)")
+            raise ValueError(f"{self.path} {problem}, but the {kind} reaches {lo:g} .. {hi:g}{tail}")
+        return self
+
+    def distribution_spec(self):
+        """The :class:`vtsafety.uncertain.Distribution` (SI values)."""
+        import math
+
+        from vtsafety.uncertain import Distribution
+
+        std = self.std if self.std is not None else (self.cov * self.mean if self.cov is not None else None)
+        nan = math.nan
+        return Distribution(self.distribution, nan if self.mean is None else self.mean, nan if std is None else std,
+                            nan if self.low is None else self.low, nan if self.high is None else self.high)
+
+
+class Uncertain(Section):
+    """System parameters that are random variables beside the irregularity's eight (docs/uncertain.md)."""
+
+    parameters: tuple[UncertainParameter, ...] = Field(..., description="The uncertain parameters (1 to 24) [-]")
+    correlation: Optional[tuple[tuple[float, ...], ...]] = Field(
+        None, description="Correlation matrix of the parameters' standard normal variables (Nataf model), in the "
+                          "order of parameters; none = independent [-]")
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        from vtsafety.errors import ConfigError
+        from vtsafety.uncertain import correlation_factor
+
+        paths = [p.path for p in self.parameters]
+        if not 1 <= len(paths) <= 24:
+            raise ValueError(f"parameters: list 1 to 24 uncertain parameters, got {len(paths)}")
+        dup = sorted({p for p in paths if paths.count(p) > 1})
+        if dup:
+            raise ValueError(f"parameter(s) listed twice: {', '.join(dup)}")
+        try:
+            correlation_factor(self.correlation, len(paths))
+        except ConfigError as exc:
+            raise ValueError(str(exc).replace("[uncertain -> correlation] ", "correlation ")) from None
+        return self
+
+    def names(self) -> tuple[str, ...]:
+        return tuple(p.path for p in self.parameters)
+
+    def distributions(self) -> list:
+        return [p.distribution_spec() for p in self.parameters]
+
+    def units(self) -> tuple[str, ...]:
+        return tuple(SI_UNIT[uncertain_field(p.path)[1]] for p in self.parameters)
+
+
 # -------------------------------------------------------------------------------------- scenario
 
 
@@ -797,6 +974,9 @@ class Scenario(Section):
     evaluation: Evaluation = Field(default_factory=Evaluation, description="Safety evaluation [-]")
     output: Output = Field(default_factory=Output, description="Stored output [-]")
     line: Line = Field(default_factory=Line, description="Design geometry of the line: tangent, or curves with cant and transitions [-]")
+    uncertain: Optional[Uncertain] = Field(
+        None, description="Uncertain vehicle, track and contact parameters, random variables of the same study "
+                          "beside the irregularity (none: the scenario's values are fixed) [-]")
 
     @model_validator(mode="after")
     def _consistency(self):

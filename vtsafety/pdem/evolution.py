@@ -124,6 +124,19 @@ def extreme_values(extreme_max: np.ndarray, extreme_min: np.ndarray, limit: Limi
     return mx.copy()
 
 
+def extreme_within(w: np.ndarray, limit: Limit) -> np.ndarray:
+    """True where the extreme ``w`` (:func:`extreme_values`) lies within the limit (all True for
+    kind ``none``)."""
+    w = np.asarray(w, dtype=float)
+    if limit.kind == "upper" or limit.kind == "absolute":
+        return w <= limit.upper
+    if limit.kind == "lower":
+        return w >= limit.lower
+    if limit.kind == "two_sided":
+        return w <= 1.0
+    return np.ones(w.shape, dtype=bool)
+
+
 def extreme_units(limit: Limit, units: str) -> str:
     """Unit of W: dimensionless for a two-sided limit (normalised by the half-width)."""
     return "1" if limit.kind == "two_sided" else units

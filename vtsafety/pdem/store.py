@@ -63,6 +63,64 @@ ProgressFn = Callable[[int, int, str], None]
 
 RIDE_DATASETS = ("sperling_vertical", "sperling_lateral")
 """Per-sample ride-comfort results of a histories file that evolution.h5 carries to the report."""
+#: Per-sample equivalent conicity of a study with uncertain parameters
+CONICITY = "equivalent_conicity"
+
+
+@dataclasses.dataclass
+class SensitivityData:
+    """The sensitivity of every evaluated index to the uncertain parameters (the study's own
+    samples: :func:`vtsafety.uncertain.sensitivity`), as evolution.h5's ``sensitivity`` group holds it."""
+
+    names: list  # parameters (the equivalent conicity last, when every point has one)
+    units: list
+    value: np.ndarray  # float64[point, parameter]
+    first_order_extreme: np.ndarray  # float64[index, speed, parameter]
+    first_order_exceedance: np.ndarray
+    bin_edges: np.ndarray  # float64[index, speed, parameter, bin_edge]
+    bin_probability: np.ndarray  # float64[index, speed, parameter, bin]
+    bin_reliability: np.ndarray
+    bin_count: np.ndarray  # int64[index, speed, parameter, bin]
+    point_extreme: np.ndarray  # float64[index, speed, point] W; NaN where the sample did not finish
+    point_within: np.ndarray  # int8[index, speed, point] 1 = W within the limit (0 for a failed sample)
+
+
+def _sensitivity(inp: "HistoriesInput", speeds, chan_limits, n_index: int) -> SensitivityData | None:
+    from vtsafety.pdem.evolution import extreme_values, extreme_within
+    from vtsafety.uncertain import default_bins, sensitivity
+
+    if inp.parameter_value is None:
+        return None
+    names, units, value = list(inp.parameter_names), list(inp.parameter_units), inp.parameter_value
+    if inp.conicity is not None:
+        # one value per point (the pair does not depend on the speed); only when every point has one
+        con = np.array([next((v for v in col if np.isfinite(v)), np.nan) for col in inp.conicity.T])
+        if np.all(np.isfinite(con)):
+            names, units = names + [CONICITY], units + [""]
+            value = np.column_stack([value, con])
+    n_s, n_p, m = inp.speed.size, inp.point.size, value.shape[1]
+    nb = default_bins(n_p)
+    shape = (n_index, n_s)
+    d = SensitivityData(
+        names=names, units=units, value=value, first_order_extreme=np.full(shape + (m,), np.nan),
+        first_order_exceedance=np.full(shape + (m,), np.nan), bin_edges=np.full(shape + (m, nb + 1), np.nan),
+        bin_probability=np.zeros(shape + (m, nb)), bin_reliability=np.full(shape + (m, nb), np.nan),
+        bin_count=np.zeros(shape + (m, nb), dtype=np.int64), point_extreme=np.full(shape + (n_p,), np.nan),
+        point_within=np.zeros(shape + (n_p,), dtype=np.int8),
+    )  # fmt: skip
+    for i in range(n_index):
+        lim = chan_limits[i]
+        for s, sp in enumerate(speeds):
+            w = np.full(n_p, np.nan)
+            w[sp.idx] = extreme_values(sp.emax[:, i], sp.emin[:, i], lim)
+            within = np.zeros(n_p, dtype=bool)
+            within[sp.idx] = extreme_within(w[sp.idx], lim)
+            r = sensitivity(value, w, within, inp.probability, n_bins=nb)
+            d.first_order_extreme[i, s], d.first_order_exceedance[i, s] = r.first_order_extreme, r.first_order_exceedance
+            d.bin_edges[i, s], d.bin_probability[i, s] = r.edges, r.probability
+            d.bin_reliability[i, s], d.bin_count[i, s] = r.reliability, r.count
+            d.point_extreme[i, s], d.point_within[i, s] = w, within
+    return d
 
 
 @dataclasses.dataclass
@@ -84,6 +142,12 @@ class HistoriesInput:
     limits: list[Limit]
     # per-sample ride comfort (Sperling W_z, vertical and lateral) [speed, point], when stored
     ride: dict = dataclasses.field(default_factory=dict)
+    # uncertain parameters, when the study has them: names, units, values [point, parameter]
+    parameter_names: list = dataclasses.field(default_factory=list)
+    parameter_units: list = dataclasses.field(default_factory=list)
+    parameter_value: np.ndarray | None = None
+    # each sample's equivalent conicity [speed, point] (studies with uncertain parameters)
+    conicity: np.ndarray | None = None
 
 
 @dataclasses.dataclass
@@ -176,10 +240,19 @@ def read_histories_input(f: h5py.File, path: Path) -> HistoriesInput:
     for name in RIDE_DATASETS:
         if name in f and f[name].shape == (n_s, n_p):
             ride[name] = f[name][()].astype(float)
+    par = {}
+    if "parameter" in f:
+        value = f["parameter_value"][()].astype(float)
+        names = _strings(f["parameter"])
+        if value.shape != (n_p, len(names)) or not np.all(np.isfinite(value)):
+            raise StoreError(f"{path}: damaged histories file: parameter_value does not match the points and parameters")
+        par = dict(parameter_names=names, parameter_units=_strings(f["parameter_units"]), parameter_value=value)
+        if CONICITY in f and f[CONICITY].shape == (n_s, n_p):
+            par["conicity"] = f[CONICITY][()].astype(float)
     return HistoriesInput(
         path=path, attrs=attrs, scenario_yaml=read_scenario_yaml(f), speed=speed, point=point,
         channel=channel, position=position, probability=probability, status=status,
-        status_reason=reason, channel_units=units, channel_description=desc, limits=limits, ride=ride,
+        status_reason=reason, channel_units=units, channel_description=desc, limits=limits, ride=ride, **par,
     )  # fmt: skip
 
 
@@ -379,6 +452,7 @@ def evolve_file(
                 # back as exceedance (failed_mass=lost[s])
                 sp.prob = inp.probability[sp.idx] / kept if kept > 0 else inp.probability[sp.idx]
 
+            sens = _sensitivity(inp, speeds, chan_limits, len(names))
             if all(sp.idx.size == 0 for sp in speeds):
                 # nothing finished: the file still records that all the probability failed, so that
                 # the report can say FAIL instead of having nothing to say
@@ -422,6 +496,8 @@ def evolve_file(
             with atomic_output(output_path, force=force, kind="evolution") as out:
                 writer = _EvolutionWriter(out, inp, names, chan, chan_limits, use, settings, levels_arr,
                                           rows, confidence, used, lost, n_s)  # fmt: skip
+                if sens is not None:
+                    _write_sensitivity(out, sens)
 
                 def store(task, ev):
                     writer.write(task, ev)
@@ -556,6 +632,41 @@ def _reason_text(inp: HistoriesInput, s: int, k: int, used: np.ndarray) -> bytes
     return raw if len(raw) <= 400 else raw[:400].decode("utf-8", errors="ignore").encode("utf-8")
 
 
+def _write_sensitivity(out, d: SensitivityData) -> None:
+    g = out.create_group("sensitivity")
+    g.attrs["estimator"] = (
+        "first_order_extreme: Var(E[W | X_j]) / Var(W) of the extreme value W over the finished samples; "
+        "first_order_exceedance: the same of the exceedance indicator 1(W beyond the limit), a failed sample "
+        "counting as exceedance (NaN when nothing or everything exceeds); both by the given-data estimator over "
+        "equal-probability bins of X_j (sqrt(N) bins), weighted by the samples' probabilities. bin_reliability: "
+        "probability-weighted share of the samples in each of the equal-probability bins of X_j whose W lies "
+        "within the limit, failed samples counting as exceedance"
+    )
+    nb = d.bin_probability.shape[-1]
+    add_dimension(g, "parameter", np.array(d.names, dtype=_STR), units="", description="Uncertain parameters (scenario paths)")
+    add_dimension(g, "bin", np.arange(nb, dtype=np.int64), units="1", description="Equal-probability bin of a parameter")
+    add_dimension(g, "bin_edge", np.arange(nb + 1, dtype=np.int64), units="1", description="Edges of the bins")
+    add_dataset(g, "parameter_units", np.array(d.units, dtype=_STR), units="", dims=("parameter",),
+                description="SI unit of each parameter")
+    add_dataset(g, "parameter_value", d.value, units="see parameter_units", dims=("point", "parameter"),
+                description="Each point's parameter values")
+    for key, desc in (("first_order_extreme", "First-order index of the extreme value W"),
+                      ("first_order_exceedance", "First-order index of the exceedance indicator")):
+        add_dataset(g, key, getattr(d, key), units="1", dims=("index", "speed", "parameter"), description=desc)
+    add_dataset(g, "bin_edges", d.bin_edges, units="see parameter_units", dims=("index", "speed", "parameter", "bin_edge"),
+                description="Bin b holds the samples from edge b (its lowest value) to below edge b+1 (the next bin's lowest); the last edge is the highest sample value")
+    add_dataset(g, "bin_probability", d.bin_probability, units="1", dims=("index", "speed", "parameter", "bin"),
+                description="Probability of the samples in each bin")
+    add_dataset(g, "bin_reliability", d.bin_reliability, units="1", dims=("index", "speed", "parameter", "bin"),
+                description="P(W within the limit | parameter in the bin); failed samples count as exceedance")
+    add_dataset(g, "bin_count", d.bin_count, units="1", dims=("index", "speed", "parameter", "bin"),
+                description="Samples in each bin")
+    add_dataset(g, "point_extreme", d.point_extreme, units="see index_units", dims=("index", "speed", "point"),
+                description="Extreme value W of each sample (NaN where it did not finish)")
+    add_dataset(g, "point_within", d.point_within, units="1", dims=("index", "speed", "point"),
+                description="1 = the sample's W lies within the limit; 0 = beyond it, or the sample did not finish")
+
+
 class _EvolutionWriter:
     """Writes evolution.h5 into an open (partial) file: the layout first, with every result
     NaN, then each index and speed as it is computed, then the root tables."""
@@ -614,7 +725,7 @@ class _EvolutionWriter:
                     description="Why a sample did not finish (empty when used)")  # fmt: skip
         add_dataset(out, "point_used", used, units="1", dims=("speed", "point"),
                     description="1 = sample used, 0 = excluded (status not ok or non-finite history)")  # fmt: skip
-        if inp.ride:  # ride comfort is not evolved: each sample's value and its probability, for the report
+        if inp.ride or inp.parameter_value is not None:  # per-sample results the report shows: their probabilities
             add_dataset(out, "point_probability", inp.probability, units="1", dims=("point",),
                         description="Assigned probability P_k of each point (from the histories file)")  # fmt: skip
             for name, values in inp.ride.items():

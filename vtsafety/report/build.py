@@ -324,10 +324,71 @@ def _plan(ev: Evolution, names: Sequence[str], speed_rows: Sequence[int], requir
         "results": results,
         "overall": {"verdict": overall, "failed": failed},
         "ride_comfort": _ride_comfort(ev, speed_rows),
+        "sensitivity": _sensitivity(ev, names, speed_rows),
         "line": line_info(ev.scenario_yaml, [ev.speed[s] for s in speed_rows]),
         "comparison": None,
         "files": {},
     }
+
+
+def _sensitivity(ev: Evolution, names: Sequence[str], speed_rows: Sequence[int]) -> dict | None:
+    """The sensitivity section of the summary: the parameters (distribution, source, sample range),
+    the equivalent conicity range the samples cover, per index and speed each parameter's
+    first-order indices and conditional reliabilities, and the parameter that decides most."""
+    sd = ev.sensitivity
+    if sd is None:
+        return None
+    from vtsafety.config.loader import scenario_from_text
+    from vtsafety.errors import VtsError
+
+    try:
+        unc = scenario_from_text(ev.scenario_yaml).uncertain
+        declared = {p.path: p for p in unc.parameters} if unc is not None else {}
+    except (VtsError, ValueError, TypeError, OSError):
+        declared = {}
+    kmh = to_kmh(ev.speed)
+    params = []
+    for j, pname in enumerate(sd["parameter"]):
+        v = sd["parameter_value"][:, j]
+        d = declared.get(pname)
+        dist = None
+        if d is not None:
+            spec = d.distribution_spec()
+            dist = {"kind": spec.kind, "mean": _num(spec.mean), "std": _num(spec.std), "low": _num(spec.low),
+                    "high": _num(spec.high)}
+        params.append({"name": pname, "units": sd["parameter_units"][j], "sample_min": _num(np.min(v)),
+                       "sample_max": _num(np.max(v)), "distribution": dist,
+                       "source": (d.source if d is not None else "derived: each sample's wheel-rail pair") or "not given"})
+    results, decisive = [], []
+    for name in names:
+        i = ev.index_names.index(name)
+        for s in speed_rows:
+            rows = []
+            for j, pname in enumerate(sd["parameter"]):
+                e = sd["bin_edges"][i, s, j]
+                bins = [{"low": _num(e[b]), "high": _num(e[b + 1]), "probability": _prob(sd["bin_probability"][i, s, j, b]),
+                         "reliability": _prob(sd["bin_reliability"][i, s, j, b]), "samples": int(sd["bin_count"][i, s, j, b])}
+                        for b in range(sd["bin_probability"].shape[-1])]
+                rows.append({"index": name, "speed_kmh": float(kmh[s]), "parameter": pname,
+                             "first_order_extreme": _num(sd["first_order_extreme"][i, s, j]),
+                             "first_order_exceedance": _num(sd["first_order_exceedance"][i, s, j]), "bins": bins})
+            results += rows
+
+            def key(r):  # the exceedance index where anything exceeds, else the extreme value's
+                e_, w_ = r["first_order_exceedance"], r["first_order_extreme"]
+                return (e_ is not None, e_ if e_ is not None else (w_ if w_ is not None else -1.0))
+
+            top = max(rows, key=key)
+            decisive.append({"index": name, "speed_kmh": float(kmh[s]), "parameter": top["parameter"],
+                             "by": "exceedance" if top["first_order_exceedance"] is not None else "extreme value",
+                             "first_order": top["first_order_exceedance"] if top["first_order_exceedance"] is not None
+                             else top["first_order_extreme"], "bins": top["bins"]})
+    con = None
+    if "equivalent_conicity" in sd["parameter"]:
+        v = sd["parameter_value"][:, sd["parameter"].index("equivalent_conicity")]
+        con = [_num(np.min(v)), _num(np.max(v))]
+    return {"parameters": params, "equivalent_conicity_range": con, "results": results, "decisive": decisive,
+            "estimator": sd["estimator"]}
 
 
 SPERLING_GRADES = ((2.5, "excellent"), (2.75, "good"), (3.0, "acceptable"))
@@ -444,6 +505,14 @@ def _write_tables(tdir: Path, summary: dict) -> list[Path]:
     if summary.get("line"):
         keys = ["speed_kmh", "unbalanced_acceleration_m_s2", "cant_deficiency_mm"]
         files.append(_csv(tdir / "line.csv", keys, [[r[k] for k in keys] for r in summary["line"]["speeds"]]))
+    sens = summary.get("sensitivity")
+    if sens:
+        nb = max(len(r["bins"]) for r in sens["results"]) if sens["results"] else 0
+        keys = ["index", "speed_kmh", "parameter", "first_order_extreme", "first_order_exceedance"]
+        head = keys + [f"bin{b}_{k}" for b in range(nb) for k in ("low", "high", "probability", "reliability", "samples")]
+        files.append(_csv(tdir / "sensitivity.csv", head, [[r[k] for k in keys] + [bn[k] for bn in r["bins"] for k in
+                                                            ("low", "high", "probability", "reliability", "samples")]
+                                                           for r in sens["results"]]))
     if summary.get("ride_comfort"):
         keys = ["speed_kmh", "direction", "samples", "probability_finished", "mean", "median", "q997", "max", "grade"]
         files.append(_csv(tdir / "sperling.csv", keys, [[r[k] for k in keys] for r in summary["ride_comfort"]]))
@@ -554,6 +623,22 @@ def _make_plots(pdir: Path, ev: Evolution, other: Evolution | None, summary: dic
                 add("deficiency", name, None, files,
                     f"{name}: extreme value at 68.3/95.4/99.7 % probability versus the cant deficiency "
                     f"(R = {line['radius_m']:g} m, cant {line['cant_mm']:g} mm; negative: cant excess)")
+        sd = ev.sensitivity
+        if sd is not None and ev.point_probability is not None:
+            i = ev.index_names.index(name)
+            for s in speed_rows:
+                panels = [(pname, sd["parameter_units"][j], sd["parameter_value"][:, j],
+                           float(sd["first_order_extreme"][i, s, j]), float(sd["first_order_exceedance"][i, s, j]),
+                           sd["bin_edges"][i, s, j], sd["bin_reliability"][i, s, j])
+                          for j, pname in enumerate(sd["parameter"])]
+                files = plots.sensitivity(pdir / f"sensitivity_{slug}_{speed_tag(kmh[s])}",
+                                          title=f"{name} at {kmh[s]:g} km/h: extreme value against the uncertain parameters",
+                                          units=d.extreme_units, limit_value=d.extreme_limit(),
+                                          extreme=sd["point_extreme"][i, s], within=sd["point_within"][i, s].astype(bool),
+                                          probability=ev.point_probability, parameters=panels)  # fmt: skip
+                add("sensitivity", name, s, files,
+                    f"{name} at {kmh[s]:g} km/h: each sample's extreme value W against each uncertain parameter, "
+                    "with the exceedance probability of the parameter's equal-probability bins (grey steps, right axis)")
         if other is not None:
             b = other.indices[name].arrays
             cmp_rows = {r["speed_kmh"]: r for r in summary["comparison"]["results"] if r["index"] == name}

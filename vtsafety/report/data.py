@@ -100,6 +100,9 @@ class Evolution:
     # probabilities (empty for files without it)
     ride: dict = dataclasses.field(default_factory=dict)
     point_probability: np.ndarray | None = None
+    # the sensitivity group of a study with uncertain parameters: {dataset name: array, "parameter":
+    # names, "parameter_units": units, "estimator": text} (None without one)
+    sensitivity: dict | None = None
 
     def speed_kmh(self) -> list[float]:
         from vtsafety.config.units import kmh
@@ -113,6 +116,21 @@ def _text(v):
 
 def _strings(ds) -> list[str]:
     return [str(s) for s in ds.asstr()[()]]
+
+
+_SENSITIVITY = ("parameter_value", "first_order_extreme", "first_order_exceedance", "bin_edges", "bin_probability",
+                "bin_reliability", "bin_count", "point_extreme", "point_within")
+
+
+def _read_sensitivity(f) -> dict | None:
+    g = f.get("sensitivity")
+    if g is None:
+        return None
+    out = {k: g[k][()] for k in _SENSITIVITY}
+    out["parameter"] = _strings(g["parameter"])
+    out["parameter_units"] = _strings(g["parameter_units"])
+    out["estimator"] = _text(g.attrs.get("estimator", ""))
+    return out
 
 
 def read_evolution(path: str | os.PathLike) -> Evolution:
@@ -182,6 +200,7 @@ def read_evolution(path: str | os.PathLike) -> Evolution:
             first_passage=f["first_passage_reliability"][()].astype(float), indices=indices,
             ride={k: f[k][()].astype(float) for k in ("sperling_vertical", "sperling_lateral") if k in f},
             point_probability=f["point_probability"][()].astype(float) if "point_probability" in f else None,
+            sensitivity=_read_sensitivity(f),
         )  # fmt: skip
 
 

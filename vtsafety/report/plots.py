@@ -265,3 +265,58 @@ def speed_dependence(stem: Path, *, title: str, units: str, speed_kmh: np.ndarra
 
 __all__ = ["cdf_panels", "cdf_section", "mileage", "pdf_surface", "pretty_units", "quantity", "require_matplotlib",
            "speed_dependence"]
+
+
+def sensitivity(stem: Path, *, title: str, units: str, limit_value: float | None, extreme: np.ndarray,
+                within: np.ndarray, probability: np.ndarray, parameters: Sequence[tuple]) -> list[Path]:
+    """Each sample's extreme value W against each uncertain parameter (one panel per parameter),
+    with the exceedance probability of the parameter's bins on the right axis.
+
+    ``parameters``: ``(label, units, values[n], S_extreme, S_exceedance, edges[nb + 1], bin_reliability[nb])``.
+    Samples that did not finish are drawn as crosses on the top edge of each panel.
+    """
+    m = len(parameters)
+    cols = min(3, m)
+    rows_n = (m + cols - 1) // cols
+    fig, axes = _figure(rows_n, cols, size=(3.6 * cols, 2.9 * rows_n + 0.4))
+    fin = np.isfinite(extreme)
+    top = float(np.nanmax(extreme[fin])) if fin.any() else 1.0
+    if limit_value is not None and math.isfinite(limit_value):
+        top = max(top, float(limit_value))
+    for j, (label, punits, x, s_w, s_e, edges, rel) in enumerate(parameters):
+        ax = axes[j // cols][j % cols]
+        ok = fin & within
+        bad = fin & ~within
+        ax.scatter(x[ok], extreme[ok], s=6, color="C0", label="within the limit")
+        if bad.any():
+            ax.scatter(x[bad], extreme[bad], s=8, color="crimson", label="beyond the limit")
+        if (~fin).any():
+            ax.scatter(x[~fin], np.full(int((~fin).sum()), top), marker="x", s=14, color="k", label="did not finish")
+        if limit_value is not None and math.isfinite(limit_value):
+            ax.axhline(limit_value, color="crimson", linestyle="--", linewidth=1.0)
+        ax.set_xlabel(f"{label}{_unit(punits)}", fontsize="small")
+        if j % cols == 0:
+            ax.set_ylabel(f"W{_unit(units)}", fontsize="small")
+        st = "n/a" if not math.isfinite(s_w) else f"{s_w:.2f}"
+        se = "n/a" if not math.isfinite(s_e) else f"{s_e:.2f}"
+        ax.set_title(f"S(W) = {st}, S(exceed) = {se}", fontsize="small")
+        ax.tick_params(labelsize="x-small")
+        good = np.isfinite(edges)
+        if good.all():
+            twin = ax.twinx()
+            twin.stairs(1.0 - np.asarray(rel, dtype=float), edges, color="0.35", linewidth=1.2)
+            twin.set_ylim(bottom=0.0)
+            twin.tick_params(labelsize="x-small")
+            if j % cols == cols - 1 or j == m - 1:
+                twin.set_ylabel("P(exceed | bin)", fontsize="small")
+    for j in range(m, rows_n * cols):
+        axes[j // cols][j % cols].set_visible(False)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    if handles:  # one legend for all panels, below them
+        fig.legend(handles, labels, loc="outside lower center", ncols=len(handles), fontsize="small")
+    fig.suptitle(title, fontsize="medium")
+    header = ["point", "probability", f"W [{units}]", "within_limit"] + [f"{p[0]} [{p[1]}]" for p in parameters]
+    rows = [[k, float(probability[k]), float(extreme[k]), int(within[k])] + [float(p[2][k]) for p in parameters]
+            for k in range(extreme.size)]
+    return _save(fig, stem, header, rows)
+

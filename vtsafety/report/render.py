@@ -19,6 +19,7 @@ SECTIONS = (
     ("first-passage", "First-passage reliability"),
     ("levels", "Index at probability levels"),
     ("ride", "Ride comfort (Sperling index)"),
+    ("sensitivity", "Sensitivity to the uncertain parameters"),
     ("comparison", "Comparison"),
     ("figures", "Figures"),
     ("files", "Tables and data"),
@@ -42,7 +43,8 @@ img{max-width:100%}pre{background:#f6f6f6;padding:0.5em;overflow:auto}
 
 def _hidden(sid: str, summary: dict) -> bool:
     """Sections without content for this summary (no comparison, tangent track)."""
-    return (sid == "comparison" and summary.get("comparison") is None) or (sid == "line" and not summary.get("line"))
+    return ((sid == "comparison" and summary.get("comparison") is None) or (sid == "line" and not summary.get("line"))
+            or (sid == "sensitivity" and not summary.get("sensitivity")))
 
 
 def line_text(line: dict) -> str:
@@ -79,6 +81,21 @@ def verdict_line(r: dict, summary: dict, limit_text: str) -> str:
                 f"{req:g} (limit {limit_text}; extreme value at {100 * req:g} %: {_g(r['extreme_at_required'])}{unit}, "
                 f"its limit {_g(r['extreme_limit'])})")  # fmt: skip
     return f"{head}: {r['reason']}"
+
+
+SENSITIVITY_TEXT = (
+    "Vehicle, track and contact parameters were random variables of the study beside the irregularity. S(W): "
+    "first-order (variance-based) index of the extreme value W over the evaluation window, the share of its "
+    "variance that the parameter alone explains; S(exceed): the same of the exceedance indicator, samples that "
+    "did not finish counting as exceedance (n/a when nothing exceeds). Both are estimated from the study's own "
+    "samples by equal-probability binning (Plischke, Borgonovo and Smith 2013); with N samples they carry a "
+    "noise of order 1/sqrt(N), so values below about 0.05 do not distinguish a parameter from none. The "
+    "decisive parameter of each index is the one with the largest S; its bins give the reliability that "
+    "the engineer can read off: P(W within the limit | parameter in the bin).")
+
+
+def _bin_text(bins: list[dict]) -> str:
+    return "; ".join(f"{_g(b['low'])}..{_g(b['high'])}: {_f(b['reliability'], 4)}" for b in bins)
 
 
 def _tables(summary: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
@@ -125,6 +142,34 @@ def _tables(summary: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
     rows = [[f"{r['speed_kmh']:g} km/h", r["direction"], str(r["samples"]), _g(r["mean"]), _g(r["median"]),
              _g(r["q997"]), _g(r["max"]), r["grade"]] for r in summary.get("ride_comfort") or []]
     out["ride"] = (["speed", "direction", "samples", "mean", "median", "99.7 %", "max", "grade (of max)"], rows)
+    sens = summary.get("sensitivity")
+    if sens:
+        def dist(p):
+            d = p["distribution"]
+            if d is None:
+                return "derived"
+            if d["kind"] == "uniform":
+                return f"uniform {_g(d['low'])}..{_g(d['high'])}"
+            text = f"{d['kind']} mean {_g(d['mean'])}, std {_g(d['std'])}"
+            return text + (f", {_g(d['low'])}..{_g(d['high'])}" if d["kind"] == "truncated_normal" else "")
+        out["sensitivity-parameters"] = (
+            ["parameter", "unit", "distribution", "sample range", "source"],
+            [[p["name"], p["units"] or "-", dist(p), f"{_g(p['sample_min'])} .. {_g(p['sample_max'])}", p["source"]]
+             for p in sens["parameters"]])  # fmt: skip
+        pnames = [p["name"] for p in sens["parameters"]]
+        by = {(r["index"], r["speed_kmh"], r["parameter"]): r for r in sens["results"]}
+        rows = []
+        for dcs in sens["decisive"]:
+            cells = []
+            for pn in pnames:
+                r = by[(dcs["index"], dcs["speed_kmh"], pn)]
+                cells.append(f"{_f(r['first_order_extreme'], 2)} ({_f(r['first_order_exceedance'], 2)})")
+            rows.append([dcs["index"], f"{dcs['speed_kmh']:g} km/h"] + cells)
+        out["sensitivity"] = (["index", "speed"] + [f"S(W) (S(exceed)): {pn}" for pn in pnames], rows)
+        out["sensitivity-decisive"] = (
+            ["index", "speed", "decisive parameter", "by", "S", "P(within | bin), bins low..high"],
+            [[d_["index"], f"{d_['speed_kmh']:g} km/h", d_["parameter"], d_["by"], _f(d_["first_order"], 2),
+              _bin_text(d_["bins"])] for d_ in sens["decisive"]])  # fmt: skip
     c = summary.get("comparison")
     if c is not None:
         rows = [[r["index"], f"{r['speed_kmh']:g} km/h", _f(r["max_cdf_difference"]), _g(r["at_x"]),
@@ -184,6 +229,20 @@ def _summary_items(summary: dict) -> list[tuple[str, str]]:
         unit = "" if d["units"] in ("", "1") else f" [{d['units']}]"
         items.append((f"index {d['name']}", f"{d['description']}{unit}; limit {d['limit']['text']}".lstrip("; ")))
     return items
+
+
+def conicity_text(summary: dict) -> str:
+    """The equivalent conicity range the samples cover, in one sentence ('' without one)."""
+    con = (summary.get("sensitivity") or {}).get("equivalent_conicity_range")
+    if not con or con[0] is None:
+        return ""
+    return (f"The samples' wheel-rail pairs cover an equivalent conicity (UIC 519, 3 mm amplitude) of "
+            f"{con[0]:.4f} to {con[1]:.4f}.")
+
+
+def e_conicity(summary: dict) -> str:
+    text = conicity_text(summary)
+    return f"<p>{html.escape(text)}</p>" if text else ""
 
 
 def render_html(summary: dict, scenario_yaml: str) -> str:
@@ -257,6 +316,9 @@ def render_html(summary: dict, scenario_yaml: str) -> str:
         elif sid == "ride":
             p.append("<p>" + e(RIDE_TEXT) + "</p>" + (table("ride") if tables["ride"][1] else
                                                       "<p>Not available: the histories hold no Sperling index.</p>"))
+        elif sid == "sensitivity":
+            p.append("<p>" + e(SENSITIVITY_TEXT) + "</p>" + e_conicity(summary) + table("sensitivity-parameters")
+                     + table("sensitivity") + table("sensitivity-decisive"))
         elif sid == "comparison":
             c = summary["comparison"]
             p.append(f"<p>Compared with <code>{e(c['path'])}</code> ({e(c['method'])}, {c['points']} points) at "
@@ -328,6 +390,8 @@ def render_markdown(summary: dict, scenario_yaml: str) -> str:
                            "probability.", ""] + table("levels"),
         "ride": lambda: [RIDE_TEXT, ""] + (table("ride") if tables["ride"][1] else
                                            ["Not available: the histories hold no Sperling index.", ""]),
+        "sensitivity": lambda: [SENSITIVITY_TEXT, ""] + ([conicity_text(summary), ""] if conicity_text(summary) else [])
+        + table("sensitivity-parameters") + table("sensitivity") + table("sensitivity-decisive"),
         "comparison": lambda: [f"Compared with `{summary['comparison']['path']}` ({summary['comparison']['method']}, "
                                f"{summary['comparison']['points']} points) at s = "
                                f"{summary['comparison']['section_position_m']:g} m.", ""] + table("comparison")
