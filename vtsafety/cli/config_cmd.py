@@ -36,7 +36,8 @@ def validate(
         for warning in scenario.warnings():
             print_warning(f"{path}: {warning}")
         speeds = ", ".join(f"{v * 3.6:.0f}" for v in scenario.operation.speeds)
-        typer.echo(f"{path}: ok ({scenario.name}; {scenario.sampling.method} x {scenario.sampling.points}; {speeds} km/h)")
+        unc = f"; {len(scenario.uncertain.parameters)} uncertain parameter(s)" if scenario.uncertain is not None else ""
+        typer.echo(f"{path}: ok ({scenario.name}; {scenario.sampling.method} x {scenario.sampling.points}; {speeds} km/h{unc})")
     if bad:
         raise typer.Exit(2)
 

@@ -51,6 +51,10 @@ def sample(
         "seed": int(samples.seed),  # a JSON integer (up to 128 bits: exact in Python and jq, not in JavaScript)
         "scenario_sha256": samples.sha256,
         "seconds": round(elapsed, 3),
+        "dimensions": 8 + len(samples.parameter_names),
+        "parameters": [{"name": n, "units": u, "min": float(samples.parameter_value[:, j].min()),
+                        "max": float(samples.parameter_value[:, j].max())}
+                       for j, (n, u) in enumerate(zip(samples.parameter_names, samples.parameter_units))],
     }
     if as_json:
         typer.echo(json.dumps(summary))
@@ -60,6 +64,8 @@ def sample(
             f"P_k rel. error ~ {samples.probability_rel_error:.3f} ({elapsed:.2f} s)",
             markup=False, highlight=False,
         )
+        for p in summary["parameters"]:
+            err_console.print(f"  {p['name']}: {p['min']:.6g} .. {p['max']:.6g} {p['units']}", markup=False, highlight=False)
         typer.echo(str(output))
 
 
