@@ -285,3 +285,21 @@ def test_vts_run_on_an_uncertain_study(tmp_path):
     assert len(sens["decisive"]) == 7  # one per index at the one speed
     kinds = {fg["kind"] for fg in summary["files"]["plots"]}
     assert "sensitivity" in kinds
+
+
+def test_a_point_whose_model_cannot_be_built_is_refused_before_any_output(tmp_path):
+    # a fixed time step near the stability limit of the nominal track: the stiffest fasteners of the
+    # sample set push the limit below it
+    from vtsafety.runner import VehicleTrackRunner
+    from vtsafety.study import build_model
+
+    base = scenario_from_text(SMALL.replace("track: {model: rigid}", "track: {model: rails}"))
+    dt = build_model(base).solver.dt  # the auto step: 0.6 x the nominal stability limit
+    fixed = SMALL.replace("track: {model: rigid}", "track: {model: rails}").replace(
+        "solver: {", f"solver: {{time_step: {dt / 0.6 * 0.69:.6e}, ")
+    text = fixed + ("uncertain:\n  parameters:\n    - {path: track.fastener.vertical_stiffness, distribution: uniform, "
+                    "low: 60 MN/m, high: 600 MN/m}\n")  # fmt: skip
+    ss = create_sample_set(scenario_from_text(text))
+    with pytest.raises(ConfigError, match=r"\[uncertain\] point \d+ \(track.fastener.vertical_stiffness = ") as exc:
+        VehicleTrackRunner().check(ss)
+    assert "dt" in str(exc.value)  # the time step, refused for the stiff point's track

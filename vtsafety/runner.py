@@ -141,6 +141,16 @@ class VehicleTrackRunner:
         except ValueError as exc:
             where = "[solver -> time_step] " if "dt" in str(exc) else ""
             raise ConfigError(f"{where}{exc}") from None
+        if samples.has_parameters:
+            # the points at each parameter's extremes (a stiffer fastener lowers the time step's
+            # stability limit): a model that cannot be built is refused here, not per sample
+            value = samples.parameter_value
+            for k in sorted({int(i) for j in range(value.shape[1]) for i in (value[:, j].argmin(), value[:, j].argmax())}):
+                try:
+                    self.model(samples, k)
+                except ValueError as exc:
+                    at = ", ".join(f"{p} = {v:g}" for p, v in zip(samples.parameter_names, value[k]))
+                    raise ConfigError(f"[uncertain] point {k} ({at}): {exc}") from None
 
     def needs_compiling(self) -> bool:
         """True when the step kernels are not in numba's on-disk cache yet (a first run)."""
