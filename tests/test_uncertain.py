@@ -234,3 +234,19 @@ def test_pdem_with_a_random_stiffness_and_excitation_matches_monte_carlo():
     g_mc = np.array([np.mean(w_mc <= b) for b in limits])
     assert np.max(np.abs(g_pdem - g_mc)) < 0.005, (g_pdem, g_mc)
     assert ev.first_passage == pytest.approx(g_pdem[1], abs=1e-12)
+
+
+def test_the_noise_level_of_the_first_order_index_for_a_parameter_of_no_influence():
+    # Ŝ of an output independent of the parameter, from independent random points: the between-bin
+    # sum of squares is chi-square with n_bins - 1 degrees of freedom; mean (n_bins - 1)/(n - 1).
+    # 400 replications: the sample mean's standard error is sqrt(2 dof)/(n - 1)/20, about 4 % of the
+    # mean at n = 128 (dof 10); 15 % is 3.5 of them.  The threshold (mean + 2 sd) is exceeded by about
+    # 5 % of a chi-square's draws with 10 dof (4.6 % exactly): 2-10 % of 400.
+    from vtsafety.uncertain import first_order_index, noise_level
+
+    rng = np.random.default_rng(11)
+    for n in (128, 1024):
+        s = np.array([first_order_index(rng.random(n), rng.standard_normal(n)) for _ in range(400)])
+        floor, threshold = noise_level(n)
+        assert s.mean() == pytest.approx(floor, rel=0.15)
+        assert 0.01 <= np.mean(s > threshold) <= 0.10

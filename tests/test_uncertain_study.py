@@ -199,7 +199,7 @@ def test_points_that_share_the_contact_geometry_share_one_contact_model():
     vt._contacts.clear()
     m0, m1 = vt.model(ss, 0), vt.model(ss, 1)
     assert m0 is not m1
-    assert len([k for k in vt._contacts if not isinstance(k, tuple)]) == 1  # one contact model built for both
+    assert len(vt._contacts) == 1  # one contact model built for both
 
 
 # ------------------------------------------------------------------- sensitivity: evolve, report

@@ -72,6 +72,7 @@ class VehicleTrackRunner:
 
     _cache: dict = {}
     _contacts: dict = {}
+    _conicities: dict = {}
 
     def __init__(self, all_channels: bool = False):
         self.all_channels = all_channels
@@ -114,6 +115,13 @@ class VehicleTrackRunner:
             model = _remember(self._cache, key, build_model(scenario, contact=self.contact(scenario)), MODEL_CACHE)
         return model
 
+    @classmethod
+    def release(cls) -> None:
+        """Forget the models this process holds (their memory goes back before the next step)."""
+        cls._cache.clear()
+        cls._contacts.clear()
+        cls._conicities.clear()
+
     def contact(self, scenario: Scenario):
         """The contact model of a scenario, built once per distinct contact geometry."""
         from vtsafety.study import contact_model
@@ -126,11 +134,11 @@ class VehicleTrackRunner:
         """Equivalent conicity of the scenario's wheel-rail pair (cached with its contact model)."""
         from vtsafety.contact.characterise import equivalent_conicity
 
-        key = ("conicity", _contact_key(scenario))
-        value = self._contacts.get(key)
+        key = _contact_key(scenario)
+        value = self._conicities.get(key)
         if value is None:
-            value = _remember(self._contacts, key, float(equivalent_conicity(self.contact(scenario), CONICITY_AMPLITUDE)),
-                              4 * CONTACT_CACHE)
+            value = _remember(self._conicities, key,
+                              float(equivalent_conicity(self.contact(scenario), CONICITY_AMPLITUDE)), 64)
         return value
 
     def check(self, samples: SampleSet) -> None:
@@ -179,10 +187,10 @@ class VehicleTrackRunner:
         from vtsafety import dynamics
         from vtsafety.study import irregularity_grid
 
-        model = self.model(samples, k)
         known = {}
         if samples.scenario.uncertain is not None:  # a property of the pair: kept even if the run fails
             known[CONICITY_SCALAR[0]] = self.conicity(samples.point_scenario(k))
+        model = self.model(samples, k)
         x = irregularity_grid(samples.scenario)
         rail = samples.rail_irregularity(k, x)
         result = dynamics.run_sample(model, x=x, rail_irregularity=rail, speed=speed)

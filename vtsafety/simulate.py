@@ -442,74 +442,78 @@ def simulate_file(
 
     output = Path(output_path)
     partial = output.with_name(output.name + ".partial")
-    # one writer per output: a second simulate on it is refused while this one runs
-    with h5io.exclusive(output):
-        if not resume:
-            h5io.check_output_path(output, force=force, kind="histories")
-        if hasattr(runner, "check"):
-            runner.check(samples)  # e.g. the time step against the stability limit, before any output exists
-        if resume:
-            if not partial.exists():
-                if output.exists():
-                    with h5io.open_input(output, kind="histories", require_complete=False) as f:
-                        _check_resumable(f, output, samples, speeds, spec, force)
-                        status = f["status"][()]
-                    lacking = status == STATUS_NOT_RUN
-                    if retry_failed:
-                        lacking |= status == STATUS_FAILED
-                    if selected is not None:
-                        keep = np.zeros(status.shape[1], dtype=bool)
-                        keep[selected] = True
-                        lacking &= keep[None, :]
-                    if not lacking.any():  # nothing to do: leave the finished file untouched
-                        return _summary(output, status, speeds, _reasons(output), 0, int(status.size), start)
-                    # work on a new file holding the finished file's samples: the finished file stays
-                    # in place, whole, until the new one holds everything and replaces it
-                    _rebuild(output, partial, samples, speeds, spec, positions, force)
+    try:
+        # one writer per output: a second simulate on it is refused while this one runs
+        with h5io.exclusive(output):
+            if not resume:
+                h5io.check_output_path(output, force=force, kind="histories")
+            if hasattr(runner, "check"):
+                runner.check(samples)  # e.g. the time step against the stability limit, before any output exists
+            if resume:
+                if not partial.exists():
+                    if output.exists():
+                        with h5io.open_input(output, kind="histories", require_complete=False) as f:
+                            _check_resumable(f, output, samples, speeds, spec, force)
+                            status = f["status"][()]
+                        lacking = status == STATUS_NOT_RUN
+                        if retry_failed:
+                            lacking |= status == STATUS_FAILED
+                        if selected is not None:
+                            keep = np.zeros(status.shape[1], dtype=bool)
+                            keep[selected] = True
+                            lacking &= keep[None, :]
+                        if not lacking.any():  # nothing to do: leave the finished file untouched
+                            return _summary(output, status, speeds, _reasons(output), 0, int(status.size), start)
+                        # work on a new file holding the finished file's samples: the finished file stays
+                        # in place, whole, until the new one holds everything and replaces it
+                        _rebuild(output, partial, samples, speeds, spec, positions, force)
+                    else:
+                        resume = False
                 else:
-                    resume = False
-            else:
-                # never write into a file whose writer stopped (a kill, a full disk): HDF5 may have
-                # left its structure half-updated.  Its finished samples go into a new file.
-                _rebuild(partial, partial, samples, speeds, spec, positions, force)
-        if not resume:
-            h5io.check_output_path(output, force=force, kind="histories")
-            # uncompressed upper bound of the histories plus 1 MiB of metadata
-            n_values = len(speeds) * samples.n_points * len(spec.names) * (positions.size + 2)
-            h5io.check_free_space(output, 8 * n_values + 2**20)
-            if partial.exists():
-                if not force:
-                    raise StoreError(f"{partial}: an unfinished run exists; pass --resume to continue it or --force to start again")
-                partial.unlink()
-            # built under a unique temporary name and renamed when its layout is written and flushed:
-            # a kill during creation never leaves an unopenable file under the name --resume reads
-            tmp = _temporary_beside(partial)
-            try:
-                _create_histories(tmp, samples, speeds, spec, positions)
-                os.replace(tmp, partial)
-            except (OSError, RuntimeError, ValueError) as exc:
-                raise h5io.write_failed(partial, exc) from None
-            finally:
-                tmp.unlink(missing_ok=True)
+                    # never write into a file whose writer stopped (a kill, a full disk): HDF5 may have
+                    # left its structure half-updated.  Its finished samples go into a new file.
+                    _rebuild(partial, partial, samples, speeds, spec, positions, force)
+            if not resume:
+                h5io.check_output_path(output, force=force, kind="histories")
+                # uncompressed upper bound of the histories plus 1 MiB of metadata
+                n_values = len(speeds) * samples.n_points * len(spec.names) * (positions.size + 2)
+                h5io.check_free_space(output, 8 * n_values + 2**20)
+                if partial.exists():
+                    if not force:
+                        raise StoreError(f"{partial}: an unfinished run exists; pass --resume to continue it or --force to start again")
+                    partial.unlink()
+                # built under a unique temporary name and renamed when its layout is written and flushed:
+                # a kill during creation never leaves an unopenable file under the name --resume reads
+                tmp = _temporary_beside(partial)
+                try:
+                    _create_histories(tmp, samples, speeds, spec, positions)
+                    os.replace(tmp, partial)
+                except (OSError, RuntimeError, ValueError) as exc:
+                    raise h5io.write_failed(partial, exc) from None
+                finally:
+                    tmp.unlink(missing_ok=True)
 
-        try:
-            final, reasons, complete, done, skipped = _fill(partial, samples, speeds, spec, positions, runner, selected,
-                                                           force, retry_failed, backend, scheduler, jobs, chunk_size,
-                                                           progress, log)
-        except BaseException:
-            if not resume:  # a fresh output that failed before finishing any sample leaves nothing behind
-                with contextlib.suppress(Exception):
-                    with h5io.open_checked(partial) as f:
-                        untouched = bool(np.all(f["status"][()] == STATUS_NOT_RUN))
-                    if untouched:
-                        partial.unlink()
-            raise
-        if complete:
-            os.replace(partial, output)
-            where = output
-        else:
-            where = partial
-        return _summary(where, final, speeds, reasons, done, skipped, start)
+            try:
+                final, reasons, complete, done, skipped = _fill(partial, samples, speeds, spec, positions, runner, selected,
+                                                               force, retry_failed, backend, scheduler, jobs, chunk_size,
+                                                               progress, log)
+            except BaseException:
+                if not resume:  # a fresh output that failed before finishing any sample leaves nothing behind
+                    with contextlib.suppress(Exception):
+                        with h5io.open_checked(partial) as f:
+                            untouched = bool(np.all(f["status"][()] == STATUS_NOT_RUN))
+                        if untouched:
+                            partial.unlink()
+                raise
+            if complete:
+                os.replace(partial, output)
+                where = output
+            else:
+                where = partial
+            return _summary(where, final, speeds, reasons, done, skipped, start)
+    finally:
+        if hasattr(runner, "release"):
+            runner.release()  # the models this process built (the parent's check) are not needed after
 
 
 def _rebuild(source: Path, partial: Path, samples: SampleSet, speeds, spec: ChannelSpec, positions,

@@ -259,6 +259,18 @@ def first_order_index(x, y, p=None, *, n_bins: int | None = None) -> float:
     return between / var
 
 
+def noise_level(n: int, n_bins: int | None = None) -> tuple[float, float]:
+    """What :func:`first_order_index` gives for a parameter of no influence, from ``n`` independent
+    random points: its expected value (n_bins − 1)/(n − 1) and that plus two standard deviations,
+    (n_bins − 1 + 2 √(2 (n_bins − 1)))/(n − 1) (the between-bin sum of squares of an output
+    independent of the parameter is χ² with n_bins − 1 degrees of freedom, in units of Var(Y)/(n − 1)).
+    An estimate above the second value separates the parameter from none; a Sobol set's estimates
+    are less noisy, so the levels are conservative for it."""
+    nb = max(2, int(math.isqrt(n))) if n_bins is None else int(n_bins)
+    dof = nb - 1
+    return dof / (n - 1), (dof + 2.0 * math.sqrt(2.0 * dof)) / (n - 1)
+
+
 class ConditionalReliability(NamedTuple):
     edges: np.ndarray  # float64[n_bins + 1] bin edges of the parameter (its sample range)
     probability: np.ndarray  # float64[n_bins] probability of each bin
@@ -348,5 +360,5 @@ def sensitivity(x, extreme, within, p, *, n_bins: int | None = None) -> Sensitiv
 
 __all__ = ["DISTRIBUTIONS", "SIGMA_THETA", "ConditionalReliability", "Distribution", "cell_space",
            "conditional_reliability", "correlation_factor", "first_order_index", "joint_probabilities",
-           "default_bins", "parameter_quantiles", "parameter_values", "sensitivity", "standard_coordinates",
+           "default_bins", "noise_level", "parameter_quantiles", "parameter_values", "sensitivity", "standard_coordinates",
            "Sensitivity"]

@@ -383,12 +383,17 @@ def _sensitivity(ev: Evolution, names: Sequence[str], speed_rows: Sequence[int])
                              "by": "exceedance" if top["first_order_exceedance"] is not None else "extreme value",
                              "first_order": top["first_order_exceedance"] if top["first_order_exceedance"] is not None
                              else top["first_order_extreme"], "bins": top["bins"]})
+    from vtsafety.uncertain import noise_level
+
+    floor, threshold = noise_level(ev.n_point)
+    for d_ in decisive:
+        d_["separable"] = d_["first_order"] is not None and d_["first_order"] > threshold
     con = None
     if "equivalent_conicity" in sd["parameter"]:
         v = sd["parameter_value"][:, sd["parameter"].index("equivalent_conicity")]
         con = [_num(np.min(v)), _num(np.max(v))]
     return {"parameters": params, "equivalent_conicity_range": con, "results": results, "decisive": decisive,
-            "estimator": sd["estimator"]}
+            "noise_floor": floor, "noise_threshold": threshold, "estimator": sd["estimator"]}
 
 
 SPERLING_GRADES = ((2.5, "excellent"), (2.75, "good"), (3.0, "acceptable"))

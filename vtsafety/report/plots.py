@@ -301,10 +301,11 @@ def sensitivity(stem: Path, *, title: str, units: str, limit_value: float | None
         se = "n/a" if not math.isfinite(s_e) else f"{s_e:.2f}"
         ax.set_title(f"S(W) = {st}, S(exceed) = {se}", fontsize="small")
         ax.tick_params(labelsize="x-small")
+        ax.xaxis.get_offset_text().set_fontsize("x-small")
         good = np.isfinite(edges)
         if good.all():
             twin = ax.twinx()
-            twin.stairs(1.0 - np.asarray(rel, dtype=float), edges, color="0.35", linewidth=1.2)
+            twin.stairs(1.0 - np.asarray(rel, dtype=float), edges, color="0.35", linewidth=1.2, baseline=None)
             twin.set_ylim(bottom=0.0)
             twin.tick_params(labelsize="x-small")
             if j % cols == cols - 1 or j == m - 1:

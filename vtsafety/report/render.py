@@ -88,10 +88,16 @@ SENSITIVITY_TEXT = (
     "first-order (variance-based) index of the extreme value W over the evaluation window, the share of its "
     "variance that the parameter alone explains; S(exceed): the same of the exceedance indicator, samples that "
     "did not finish counting as exceedance (n/a when nothing exceeds). Both are estimated from the study's own "
-    "samples by equal-probability binning (Plischke, Borgonovo and Smith 2013); with N samples they carry a "
-    "noise of order 1/sqrt(N), so values below about 0.05 do not distinguish a parameter from none. The "
-    "decisive parameter of each index is the one with the largest S; its bins give the reliability that "
-    "the engineer can read off: P(W within the limit | parameter in the bin).")
+    "samples by equal-probability binning (Plischke, Borgonovo and Smith 2013). A parameter of no influence "
+    "still gets an S of about the noise floor stated below (independent random points; a Sobol set is less "
+    "noisy), and only an S above the noise threshold (floor plus two standard deviations) separates a parameter "
+    "from none: more points lower both. The decisive parameter of each index is the one with the largest S; "
+    "its bins give the reliability an engineer reads off: P(W within the limit | parameter in the bin).")
+
+
+def noise_text(sens: dict) -> str:
+    return (f"Noise floor of S with these samples: {sens['noise_floor']:.3f}; noise threshold: "
+            f"{sens['noise_threshold']:.3f}.")
 
 
 def _bin_text(bins: list[dict]) -> str:
@@ -167,9 +173,9 @@ def _tables(summary: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
             rows.append([dcs["index"], f"{dcs['speed_kmh']:g} km/h"] + cells)
         out["sensitivity"] = (["index", "speed"] + [f"S(W) (S(exceed)): {pn}" for pn in pnames], rows)
         out["sensitivity-decisive"] = (
-            ["index", "speed", "decisive parameter", "by", "S", "P(within | bin), bins low..high"],
+            ["index", "speed", "decisive parameter", "by", "S", "above the noise", "P(within | bin), bins low..high"],
             [[d_["index"], f"{d_['speed_kmh']:g} km/h", d_["parameter"], d_["by"], _f(d_["first_order"], 2),
-              _bin_text(d_["bins"])] for d_ in sens["decisive"]])  # fmt: skip
+              "yes" if d_["separable"] else "no", _bin_text(d_["bins"])] for d_ in sens["decisive"]])  # fmt: skip
     c = summary.get("comparison")
     if c is not None:
         rows = [[r["index"], f"{r['speed_kmh']:g} km/h", _f(r["max_cdf_difference"]), _g(r["at_x"]),
@@ -317,7 +323,8 @@ def render_html(summary: dict, scenario_yaml: str) -> str:
             p.append("<p>" + e(RIDE_TEXT) + "</p>" + (table("ride") if tables["ride"][1] else
                                                       "<p>Not available: the histories hold no Sperling index.</p>"))
         elif sid == "sensitivity":
-            p.append("<p>" + e(SENSITIVITY_TEXT) + "</p>" + e_conicity(summary) + table("sensitivity-parameters")
+            p.append("<p>" + e(SENSITIVITY_TEXT) + "</p><p>" + e(noise_text(summary["sensitivity"])) + "</p>"
+                     + e_conicity(summary) + table("sensitivity-parameters")
                      + table("sensitivity") + table("sensitivity-decisive"))
         elif sid == "comparison":
             c = summary["comparison"]
@@ -390,7 +397,8 @@ def render_markdown(summary: dict, scenario_yaml: str) -> str:
                            "probability.", ""] + table("levels"),
         "ride": lambda: [RIDE_TEXT, ""] + (table("ride") if tables["ride"][1] else
                                            ["Not available: the histories hold no Sperling index.", ""]),
-        "sensitivity": lambda: [SENSITIVITY_TEXT, ""] + ([conicity_text(summary), ""] if conicity_text(summary) else [])
+        "sensitivity": lambda: [SENSITIVITY_TEXT, "", noise_text(summary["sensitivity"]), ""]
+        + ([conicity_text(summary), ""] if conicity_text(summary) else [])
         + table("sensitivity-parameters") + table("sensitivity") + table("sensitivity-decisive"),
         "comparison": lambda: [f"Compared with `{summary['comparison']['path']}` ({summary['comparison']['method']}, "
                                f"{summary['comparison']['points']} points) at s = "
