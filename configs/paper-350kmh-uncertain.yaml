@@ -4,6 +4,8 @@
 #
 # The distributions are ASSUMPTIONS of typical manufacturing tolerance and in-service spread, not
 # measured data of one fleet; each says what it rests on.  Replace them with your fleet's data.
+# The verdict averages over them (a vehicle drawn from the fleet): it is not the tare load case,
+# which a standard assesses on its own; read the lightest car-body mass bin of the report for it.
 name: paper-350kmh-uncertain
 description: Paper 350 km/h study with the back-to-back distance (conicity), yaw damper, primary and secondary vertical stiffness, car-body mass and fastener stiffness uncertain
 

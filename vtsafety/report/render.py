@@ -92,7 +92,9 @@ SENSITIVITY_TEXT = (
     "still gets an S of about the noise floor stated below (independent random points; a Sobol set is less "
     "noisy), and only an S above the noise threshold (floor plus two standard deviations) separates a parameter "
     "from none: more points lower both. The decisive parameter of each index is the one with the largest S; "
-    "its bins give the reliability an engineer reads off: P(W within the limit | parameter in the bin).")
+    "its bins give the reliability an engineer reads off: P(W within the limit | parameter in the bin). "
+    "The verdicts above average over the parameters' distributions; they are not the worst case of any "
+    "parameter (a load case such as the empty car is a fixed state: read its bin, or run it fixed).")
 
 
 def noise_text(sens: dict) -> str:
