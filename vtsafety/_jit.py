@@ -50,22 +50,36 @@ if not _NO_REFCOUNT:  # pragma: no cover - a numba without the switch: correct, 
     )
 
 
+#: Every dispatcher compiled without reference counting (``njit(refcount=False)``), for the check
+#: that none of them returns an array (tests/test_no_refcount_kernels.py)
+NO_REFCOUNT_KERNELS: list = []
+
+
 def njit(*args, refcount: bool = True, **kwargs):
     """``numba.njit`` with the project's settings; use as ``@njit`` or ``@njit(inline=...)``.
 
     ``refcount=False`` compiles a kernel of the step loop without numba's reference counting
-    (where numba offers it).  Such a kernel must not allocate or return arrays; in exchange a
-    call no longer pays an atomic increment and decrement for every array of the model
+    (where numba offers it).  Such a kernel must not allocate or return arrays, nor call a plain
+    ``@njit`` helper that allocates (numba compiles a callee with its first caller's flags); in
+    exchange a call no longer pays an atomic increment and decrement for every array of the model
     NamedTuples it receives, which cost about 0.3 us per call of a track kernel (tens of
-    arrays), more than the work of most of them.
+    arrays), more than the work of most of them.  tests/test_no_refcount_kernels.py checks all
+    three rules; numba is pinned (pyproject.toml) to the range they were checked on.
     """
     options = dict(JIT_OPTIONS)
     if not refcount:
         options.update(_NO_REFCOUNT)
     options.update(kwargs)
     if args and callable(args[0]) and len(args) == 1:
-        return numba.njit(**options)(args[0])
-    return numba.njit(*args, **options)
+        return _registered(numba.njit(**options)(args[0]), refcount)
+    decorate = numba.njit(*args, **options)
+    return lambda func: _registered(decorate(func), refcount)
+
+
+def _registered(dispatcher, refcount: bool):
+    if not refcount:
+        NO_REFCOUNT_KERNELS.append(dispatcher)
+    return dispatcher
 
 
 def cache_is_warm(module: str, function: str) -> bool:
@@ -79,4 +93,4 @@ def cache_is_warm(module: str, function: str) -> bool:
     return bool(glob.glob(pattern))
 
 
-__all__ = ["njit", "JIT_OPTIONS", "cache_is_warm"]
+__all__ = ["njit", "JIT_OPTIONS", "NO_REFCOUNT_KERNELS", "cache_is_warm"]
