@@ -52,7 +52,13 @@ def simulate(
             raise ConfigError("--deterministic takes --scenario FILE and no samples file")
         if only or retry_failed:
             raise ConfigError("--only and --retry-failed do not apply to --deterministic")
-        source = create_deterministic_set(load_scenario(scenario))
+        sc = load_scenario(scenario)
+        if sc.uncertain is not None:
+            from vtsafety.cli._common import err_console
+
+            err_console.print(f"note: a deterministic run holds the {len(sc.uncertain.parameters)} uncertain "
+                              "parameter(s) at the scenario's own values", markup=False, highlight=False)
+        source = create_deterministic_set(sc)
         runner = VehicleTrackRunner(all_channels=True)
     else:
         if samples_file is None:

@@ -358,7 +358,9 @@ def _sensitivity(ev: Evolution, names: Sequence[str], speed_rows: Sequence[int])
                     "high": _num(spec.high)}
         params.append({"name": pname, "units": sd["parameter_units"][j], "sample_min": _num(np.min(v)),
                        "sample_max": _num(np.max(v)), "distribution": dist,
-                       "source": (d.source if d is not None else "derived: each sample's wheel-rail pair") or "not given"})
+                       "source": (d.source or "not given") if d is not None else
+                       ("derived: each sample's wheel-rail pair" if pname == "equivalent_conicity"
+                        else "not available (the stored scenario does not validate here)")})
     results, decisive = [], []
     for name in names:
         i = ev.index_names.index(name)
