@@ -155,7 +155,7 @@ def _tables(summary: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
         def dist(p):
             d = p["distribution"]
             if d is None:
-                return "derived"
+                return "derived" if p["name"] == "equivalent_conicity" else "n/a"
             if d["kind"] == "uniform":
                 return f"uniform {_g(d['low'])}..{_g(d['high'])}"
             text = f"{d['kind']} mean {_g(d['mean'])}, std {_g(d['std'])}"
