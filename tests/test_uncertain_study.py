@@ -303,3 +303,13 @@ def test_a_point_whose_model_cannot_be_built_is_refused_before_any_output(tmp_pa
     with pytest.raises(ConfigError, match=r"\[uncertain\] point \d+ \(track.fastener.vertical_stiffness = ") as exc:
         VehicleTrackRunner().check(ss)
     assert "dt" in str(exc.value)  # the time step, refused for the stiff point's track
+
+
+def test_a_deterministic_run_says_the_parameters_stay_at_the_scenario_values(tmp_path):
+    (tmp_path / "s.yaml").write_text(SMALL + UNCERTAIN)
+    res = runner.invoke(app, ["simulate", "--deterministic", "--scenario", str(tmp_path / "s.yaml"),
+                              "-o", str(tmp_path / "one.h5")])
+    assert res.exit_code == 0, res.output
+    assert "holds the 3 uncertain parameter(s) at the scenario's own values" in res.output
+    with h5py.File(tmp_path / "one.h5") as f:
+        assert np.all(f["status"][()] == 1) and "parameter" not in f

@@ -54,8 +54,6 @@ def simulate(
             raise ConfigError("--only and --retry-failed do not apply to --deterministic")
         sc = load_scenario(scenario)
         if sc.uncertain is not None:
-            from vtsafety.cli._common import err_console
-
             err_console.print(f"note: a deterministic run holds the {len(sc.uncertain.parameters)} uncertain "
                               "parameter(s) at the scenario's own values", markup=False, highlight=False)
         source = create_deterministic_set(sc)
