@@ -220,6 +220,11 @@ def _bins(x, p, n_bins: int) -> np.ndarray:
     return out
 
 
+def index_bins(n: int) -> int:
+    """Bins of :func:`first_order_index` for ``n`` samples: ⌊√n⌋, at least 2."""
+    return max(2, int(math.isqrt(n)))
+
+
 def first_order_index(x, y, p=None, *, n_bins: int | None = None) -> float:
     """First-order (main-effect) sensitivity index S = Var(E[Y|X]) / Var(Y) from weighted samples.
 
@@ -243,7 +248,7 @@ def first_order_index(x, y, p=None, *, n_bins: int | None = None) -> float:
     if not (x.shape == y.shape == p.shape) or x.ndim != 1 or x.size < 4:
         raise ValueError("x, y and p must be 1-D arrays of one length (at least 4)")
     p = p / p.sum()
-    nb = max(2, int(math.isqrt(x.size))) if n_bins is None else int(n_bins)
+    nb = index_bins(x.size) if n_bins is None else int(n_bins)
     b = _bins(x, p, nb)
     mean = float(np.sum(p * y))
     var = float(np.sum(p * (y - mean) ** 2))
@@ -266,7 +271,7 @@ def noise_level(n: int, n_bins: int | None = None) -> tuple[float, float]:
     independent of the parameter is χ² with n_bins − 1 degrees of freedom, in units of Var(Y)/(n − 1)).
     An estimate above the second value separates the parameter from none; a Sobol set's estimates
     are less noisy, so the levels are conservative for it."""
-    nb = max(2, int(math.isqrt(n))) if n_bins is None else int(n_bins)
+    nb = index_bins(n) if n_bins is None else int(n_bins)
     dof = nb - 1
     return dof / (n - 1), (dof + 2.0 * math.sqrt(2.0 * dof)) / (n - 1)
 
@@ -308,7 +313,7 @@ class Sensitivity(NamedTuple):
 
     first_order_extreme: np.ndarray  # float64[m] S_j of W over the finished samples
     first_order_exceedance: np.ndarray  # float64[m] S_j of the exceedance indicator (failed = 1); NaN: no variance
-    edges: np.ndarray  # float64[m, n_bins + 1] bin edges (sample range of each bin)
+    edges: np.ndarray  # float64[m, n_bins + 1] each bin's lowest value, then the highest of the last
     probability: np.ndarray  # float64[m, n_bins]
     reliability: np.ndarray  # float64[m, n_bins] P(W within the limit | bin), failed samples exceed
     count: np.ndarray  # int64[m, n_bins]

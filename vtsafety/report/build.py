@@ -387,9 +387,12 @@ def _sensitivity(ev: Evolution, names: Sequence[str], speed_rows: Sequence[int])
                              else top["first_order_extreme"], "bins": top["bins"]})
     from vtsafety.uncertain import noise_level
 
-    floor, threshold = noise_level(ev.n_point)
+    # the noise of S(W) grows as samples fail (it is taken over the finished ones): the levels of the
+    # speed with the fewest finished samples, and each speed's own for its decisive parameters
+    used = {float(kmh[s]): max(2, int(ev.points_used[s])) for s in speed_rows}
+    floor, threshold = noise_level(min(used.values()))
     for d_ in decisive:
-        d_["separable"] = d_["first_order"] is not None and d_["first_order"] > threshold
+        d_["separable"] = d_["first_order"] is not None and d_["first_order"] > noise_level(used[d_["speed_kmh"]])[1]
     con = None
     if "equivalent_conicity" in sd["parameter"]:
         v = sd["parameter_value"][:, sd["parameter"].index("equivalent_conicity")]
