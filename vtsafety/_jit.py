@@ -3,7 +3,9 @@
 All numerical kernels use :func:`njit` from here, so that caching, fastmath and the error model
 are set once.  ``NUMBA_CACHE_DIR`` gets a writable fallback before numba is imported, so that an
 installation in a read-only location still caches compiled code, and a folder per version of the
-package's sources (``src-<hash>``), so that code compiled from other sources never loads.
+package's sources (``src-<hash>``), so that code compiled from other sources never loads; the
+first import of a new version removes old versions' folders beyond the most recently used few
+(:func:`prune_cache`).
 """
 
 from __future__ import annotations
@@ -53,7 +55,63 @@ def _cache_dir() -> str:
             base = os.path.join(tempfile.gettempdir(), "vtsafety-numba")
     if os.path.basename(os.path.normpath(base)) == f"src-{SOURCE_HASH}":  # set so by a parent process
         return base
-    return os.path.join(base, f"src-{SOURCE_HASH}")
+    folder = os.path.join(base, f"src-{SOURCE_HASH}")
+    if not os.path.isdir(folder):  # the first import of these sources: drop old versions' code
+        prune_cache(base, keep=KEEP_VERSIONS, min_age=PRUNE_AGE)
+        try:
+            os.makedirs(folder, exist_ok=True)
+        except OSError:  # numba reports an unwritable cache itself
+            pass
+    return folder
+
+
+#: source versions whose compiled code is kept in the cache folder (the most recently used)
+KEEP_VERSIONS = 4
+#: age (s) of its newest file below which a version's code is never removed: a study of an older
+#: installation may still be running from it (if its code vanished, it would only recompile)
+PRUNE_AGE = 86400.0
+
+
+def prune_cache(base: str, keep: int = KEEP_VERSIONS, min_age: float = PRUNE_AGE) -> list[str]:
+    """Remove the ``src-*`` folders of ``base`` beyond the ``keep`` most recently used ones whose
+    newest file is older than ``min_age`` seconds; returns the folders removed.
+
+    Each version of the sources compiles into its own folder (about 40 MB), so upgrades and edits
+    would otherwise pile up.  Only folders named ``src-<12 hex digits>`` are touched: a
+    ``NUMBA_CACHE_DIR`` shared with other projects keeps their caches."""
+    import re
+    import shutil
+    import time
+
+    try:
+        names = [n for n in os.listdir(base) if re.fullmatch(r"src-[0-9a-f]{12}", n)]
+    except OSError:
+        return []
+
+    def last_used(path: str) -> float:
+        newest = os.path.getmtime(path)
+        for folder, _, files in os.walk(path):
+            for name in files:
+                try:
+                    newest = max(newest, os.path.getmtime(os.path.join(folder, name)))
+                except OSError:
+                    pass
+        return newest
+
+    ages = []
+    for name in names:
+        try:
+            ages.append((last_used(os.path.join(base, name)), name))
+        except OSError:
+            continue
+    ages.sort(reverse=True)
+    now = time.time()
+    removed = []
+    for used, name in ages[keep:]:
+        if now - used >= min_age:
+            shutil.rmtree(os.path.join(base, name), ignore_errors=True)
+            removed.append(name)
+    return removed
 
 
 # before numba is imported (it reads the variable once); worker processes inherit it
@@ -132,4 +190,4 @@ def cache_is_warm(module: str, function: str) -> bool:
     return bool(glob.glob(pattern))
 
 
-__all__ = ["njit", "JIT_OPTIONS", "NO_REFCOUNT_KERNELS", "SOURCE_HASH", "cache_is_warm"]
+__all__ = ["njit", "JIT_OPTIONS", "NO_REFCOUNT_KERNELS", "SOURCE_HASH", "cache_is_warm", "prune_cache"]
