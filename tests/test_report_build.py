@@ -103,6 +103,19 @@ def test_page_has_every_section(files):
     assert "synthetic-report" in page and "report test" in page
 
 
+def test_the_page_typesets_units_and_the_files_keep_ascii(files):
+    from vtsafety.report.render import verdict_line
+
+    page = (files["report"] / "index.html").read_text()
+    acc = [v for v in re.findall(r'<li class="verdict">.*?</li>', page) if "carbody_acc_lateral" in v]
+    assert acc and all("m/s²" in v and "m/s^2" not in v for v in acc), acc[:1]
+    # summary.json and the terminal's verdict lines keep the files' ASCII units
+    summary = json.loads((files["report"] / "summary.json").read_text())
+    r = next(r for r in summary["results"] if r["index"] == "carbody_acc_lateral")
+    lim = {d["name"]: d["limit"]["text"] for d in summary["indices"]}
+    assert "m/s^2" in lim[r["index"]] and "m/s^2" in verdict_line(r, summary, lim[r["index"]])
+
+
 def test_page_is_offline(files):
     page = (files["report"] / "index.html").read_text()
     for attr in ("src", "href"):

@@ -70,6 +70,11 @@ def _g(v) -> str:
     return "n/a" if v is None else f"{v:.6g}"
 
 
+def page_units(text: str) -> str:
+    """Units in the page's text: ``m/s^2`` -> ``m/s²`` (the terminal lines and the files keep ASCII)."""
+    return text.replace("^-1", "⁻¹").replace("^2", "²").replace("^3", "³")
+
+
 def verdict_line(r: dict, summary: dict, limit_text: str) -> str:
     """One line: ``PASS  derailment_left at 350 km/h: first-passage reliability ... >= ...``."""
     req = summary["required_reliability"]
@@ -137,15 +142,16 @@ def _tables(summary: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
         band = ""
         if r["first_passage_low"] is not None:
             band = f"[{_f(r['first_passage_low'])}, {_f(r['first_passage_high'])}]"
-        rows.append([r["index"], f"{r['speed_kmh']:g} km/h", lim[r["index"]], _f(r["first_passage_reliability"], 6),
-                     band, _g(r["extreme_at_required"]), _g(r["extreme_limit"]), r["verdict"]])  # fmt: skip
+        rows.append([r["index"], f"{r['speed_kmh']:g} km/h", page_units(lim[r["index"]]),
+                     _f(r["first_passage_reliability"], 6), band, _g(r["extreme_at_required"]),
+                     _g(r["extreme_limit"]), r["verdict"]])  # fmt: skip
     req = summary["required_reliability"]
     out["first-passage"] = (
         ["index", "speed", "limit", "first-passage reliability", "confidence band", f"W at {100 * req:g} %",
          "limit on W", "verdict"], rows)  # fmt: skip
     probs = [lv["probability"] for lv in summary["results"][0]["levels"]] if summary["results"] else []
-    rows = [[r["index"], f"{r['speed_kmh']:g} km/h", r["extreme_units"]] + [_g(lv["value"]) for lv in r["levels"]]
-            for r in summary["results"]]  # fmt: skip
+    rows = [[r["index"], f"{r['speed_kmh']:g} km/h", page_units(r["extreme_units"])]
+            + [_g(lv["value"]) for lv in r["levels"]] for r in summary["results"]]  # fmt: skip
     out["levels"] = (["index", "speed", "unit"] + [f"{100 * p:g} %" for p in probs], rows)
     rows = [[f"{r['speed_kmh']:g} km/h", r["direction"], str(r["samples"]), _g(r["mean"]), _g(r["median"]),
              _g(r["q997"]), _g(r["max"]), r["grade"]] for r in summary.get("ride_comfort") or []]
@@ -237,7 +243,8 @@ def _summary_items(summary: dict) -> list[tuple[str, str]]:
         items.append((f"speed {sp['speed_kmh']:g} km/h", text))
     for d in summary["indices"]:
         unit = "" if d["units"] in ("", "1") else f" [{d['units']}]"
-        items.append((f"index {d['name']}", f"{d['description']}{unit}; limit {d['limit']['text']}".lstrip("; ")))
+        items.append((f"index {d['name']}",
+                      page_units(f"{d['description']}{unit}; limit {d['limit']['text']}".lstrip("; "))))
     return items
 
 
@@ -274,9 +281,13 @@ def render_html(summary: dict, scenario_yaml: str) -> str:
 
     def table(key: str) -> str:
         head, rows = tables[key]
-        h = "".join(f'<th class="l">{e(c)}</th>' if i < 2 else f"<th>{e(c)}</th>" for i, c in enumerate(head))
+        # an index name may break after its underscores, so that a table with a column per index
+        # (Table 3) fits a 1280 px window (scripts/report_layout.py)
+        h = "".join(f'<th class="l">{e(c)}</th>' if i < 2 else f"<th>{e(c).replace('_', '_<wbr>')}</th>"
+                    for i, c in enumerate(head))
         body = "".join(
-            "<tr>" + "".join(f'<td class="l">{e(c)}</td>' if i < 2 else f"<td>{e(c)}</td>" for i, c in enumerate(r)) + "</tr>"
+            "<tr>" + "".join(f'<td class="l">{e(c).replace(" km/h", "&nbsp;km/h")}</td>' if i < 2 else f"<td>{e(c)}</td>"
+                             for i, c in enumerate(r)) + "</tr>"
             for r in rows
         )  # fmt: skip
         return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
@@ -302,7 +313,7 @@ def render_html(summary: dict, scenario_yaml: str) -> str:
             p.append("<ul>")
             for r in summary["results"]:
                 c = r["verdict"] if r["verdict"] in ("pass", "fail") else "other"
-                line = verdict_line(r, summary, lim[r["index"]])
+                line = page_units(verdict_line(r, summary, lim[r["index"]]))
                 word, rest = line.split("  ", 1)
                 p.append(f'<li class="verdict"><span class="{c}">{e(word)}</span> {e(rest)}</li>')
             p.append("</ul>")
@@ -387,7 +398,8 @@ def render_markdown(summary: dict, scenario_yaml: str) -> str:
          f"Overall: **{ov['verdict'].upper()}** at required reliability {summary['required_reliability']:g}"
          + (f" — failing: {', '.join(ov['failed'])}" if ov["failed"] else ""), ""]  # fmt: skip
     lines: dict[str, Callable[[], list[str]]] = {
-        "verdicts": lambda: [f"- {verdict_line(r, summary, lim[r['index']])}" for r in summary["results"]] + [""],
+        "verdicts": lambda: [f"- {page_units(verdict_line(r, summary, lim[r['index']]))}" for r in summary["results"]]
+        + [""],
         "summary": lambda: ["| item | value |", "|:---|:---|"]
         + [f"| {_md_cell(k)} | {_md_cell(v)} |" for k, v in _summary_items(summary)] + [""],
         "line": lambda: [line_text(summary["line"]), ""] + table("line"),
