@@ -75,17 +75,24 @@ def test_the_table_path_keeps_both_points_through_the_two_point_region():
     slot of the table's nodes; past the swap the tread valley sits in slot 0 at one node and in
     no slot at the next, so it was lost (measured 0.1 mm below the rigid contact height: the
     vertical force fell from 385 to 189 kN within 2 um of shift).  In cells whose nodes hold
-    different valleys it is now the online search (vtsafety.contact.points.uniform_cell),
-    elsewhere the table agrees with it to 1.3e-5, and the forces are continuous (steps shrink with the shift step: measured 1.78 kN per um at the swap, 0.18 kN
-    per 0.1 um), while the single point jumps by 52.7 kN."""
+    different valleys the valleys are now matched across the nodes by wheel abscissa
+    (vtsafety.contact.points.matched_cell_points), and the forces are continuous (steps shrink
+    with the shift step: measured 1.78 kN per um at the swap, 0.18 kN per 0.1 um), while the
+    single point jumps by 52.7 kN."""
     cms = _models()
+    # the reference: the online search walking every wheel grid node (0.05 mm) instead of every
+    # coarse_stride-th, so that its valleys and ridges are found the most exactly
+    cms["fine"] = cms[("online", "multi")]._replace(coarse_stride=1)
     rail, pos = np.zeros((2, 6)), np.zeros(2)
     rigid_contact_position(cms[("online", "multi")], 0.0, rail, pos)
     z = brentq(lambda zz: _vertical_force(cms[("online", "multi")], 0.0, zz) - 114e3, pos[0] - 5e-4, pos[0])
     ys = np.arange(0.5e-3, 1.2e-3, 1e-6)
     f = {k: np.array([_vertical_force(cm, y, z) for y in ys]) for k, cm in cms.items()}
-    # the table's slot interpolation against the online search: measured 1.3e-5 (1.6 N)
-    np.testing.assert_allclose(f[("table", "multi")], f[("online", "multi")], rtol=1e-4)
+    # the table (valleys matched across the cells' nodes, vtsafety.contact.points.
+    # matched_cell_points) against the reference: measured 1.08e-4 (13 N of 124 kN), closer than
+    # the default online search itself (2.1e-4: its ridges are parabolas through the coarse walk)
+    np.testing.assert_allclose(f[("table", "multi")], f["fine"], rtol=1.5e-4)
+    np.testing.assert_allclose(f[("online", "multi")], f["fine"], rtol=3e-4)
     # both points carry load around the swap: the largest force 1.37 times the single point's
     # (measured 194.2 against 141.8 kN)
     assert np.max(f[("table", "multi")]) > 1.3 * np.max(f[("table", "single")])

@@ -324,9 +324,21 @@ def table_ridge(cm, side, slot, u0, uk, y, z, phi, psi, rail_y, rail_z, rail_phi
     the midpoint.  The gap is stationary at the ridge, so a candidate error du costs only
     (1/2) |g''| du^2 (a lower bound of the ridge)."""
     s, i, j, fx, fy, _ = _cell(cm, side, y, z, phi, rail_y, rail_z, rail_phi)
+    u00, u10, u01, u11 = _corners(cm.table, s, TABLE_SLOT_FIELDS * slot + 3, i, j)
+    return ridge_from_corners(cm, side, u00, u10, u01, u11, fx, fy, u0, uk, y, z, phi, psi, rail_y, rail_z,
+                              rail_phi, False)
+
+
+@njit(inline="always")
+def ridge_from_corners(cm, side, u00, u10, u01, u11, fx, fy, u0, uk, y, z, phi, psi, rail_y, rail_z, rail_phi,
+                       refine):
+    """:func:`table_ridge` from the ridge candidates ``u00 .. u11`` of a cell's four nodes (NaN
+    where a node has none) and the pose's fractions ``fx, fy`` in the cell; with ``refine`` the
+    best candidate is then moved to the maximum by parabolic steps (kept between the two
+    points), for cells whose nodes hold the valleys in different slots (their candidates lie
+    farther from the ridge; vtsafety.contact.points.matched_cell_points)."""
     yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp = _frame(cm, side, y, z, phi, psi, rail_y, rail_z,
                                                                   rail_phi)
-    u00, u10, u01, u11 = _corners(cm.table, s, TABLE_SLOT_FIELDS * slot + 3, i, j)
     lo = min(u0, uk)
     hi = max(u0, uk)
     ubest = 0.5 * (u0 + uk)
@@ -342,6 +354,25 @@ def table_ridge(cm, side, slot, u0, uk, y, z, phi, psi, rail_y, rail_z, rail_phi
         if g > gbest:
             gbest = g
             ubest = uc
+    if refine:  # parabolic steps towards the maximum, kept between the two points
+        hstep = TABLE_REFINE_STEP
+        for _ in range(4):
+            gm, _, _, _, _, _ = _candidate(cm, side, ubest - hstep, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz,
+                                           crp, srp)
+            gp, _, _, _, _, _ = _candidate(cm, side, ubest + hstep, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz,
+                                           crp, srp)
+            den = gm - 2.0 * gbest + gp
+            if not den < 0.0:
+                break
+            off = min(max(0.5 * (gm - gp) / den, -3.0), 3.0)
+            uv = min(max(ubest + off * hstep, lo), hi)
+            g, _, _, _, _, _ = _candidate(cm, side, uv, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+            if not g > gbest:
+                break
+            gbest = g
+            ubest = uv
+            if abs(off) < 1.0e-3:
+                break
     return gbest, ubest
 
 
@@ -359,6 +390,15 @@ def table_slot(cm, side, slot, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """
     s, i, j, fx, fy, status = _cell(cm, side, y, z, phi, rail_y, rail_z, rail_phi)
     u00, u10, u01, u11 = _corners(cm.table, s, TABLE_SLOT_FIELDS * slot + 1, i, j)
+    return slot_from_corners(cm, side, u00, u10, u01, u11, fx, fy, status, y, z, phi, psi, rail_y, rail_z,
+                             rail_phi)
+
+
+@njit(inline="always")
+def slot_from_corners(cm, side, u00, u10, u01, u11, fx, fy, status, y, z, phi, psi, rail_y, rail_z, rail_phi):
+    """:func:`table_slot` from the wheel abscissae ``u00 .. u11`` of one valley at a cell's four
+    nodes (NaN where a node does not hold it), the pose's fractions ``fx, fy`` in the cell and
+    the cell's ``status``."""
     yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp = _frame(cm, side, y, z, phi, psi, rail_y, rail_z,
                                                                   rail_phi)
     if math.isfinite(u00) and math.isfinite(u10) and math.isfinite(u01) and math.isfinite(u11):

@@ -207,10 +207,11 @@ def build_contact_model(
         Grids of the table: relative lateral shift of wheelset and rail [m] and relative roll
         [rad].  The roll step defaults to 2 mrad for one point per wheel and to 0.5 mrad with
         every point: a two-point strip runs obliquely through the shift-roll plane (2 mrad of roll
-        moves the default pair's swap by 0.5 mm of shift), and the cells it crosses are searched
-        online (vtsafety.contact.points.uniform_cell), so finer cells are fewer searches (a paper
-        sample on the default pair: 5.3-6.3 s -> 3.5-4.2 s, two timings each; the table takes
-        2.0 s instead of 0.5 s to build).
+        moves the default pair's swap by 0.5 mm of shift), and in the cells it crosses the nodes'
+        valleys are matched by abscissa (vtsafety.contact.points.matched_cell_points) or, where
+        that is ambiguous, searched online; finer cells are fewer such cells (a paper sample on
+        the default pair, when all of them were searched online: 5.3-6.3 s -> 3.5-4.2 s, two
+        timings each; the table takes 2.0 s instead of 0.5 s to build).
     """
     if table_roll is None:
         table_roll = (-0.03, 0.03, 5.0e-4 if params.multi_point else 2.0e-3)

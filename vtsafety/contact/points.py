@@ -13,8 +13,10 @@ parabolic vertex).  So at most :data:`MAX_POINTS` = 3 points in fixed slots: the
 exactly the single-point search's result), and the deepest separate valley on either side of it
 (slot 1 towards smaller wheel abscissa, slot 2 towards larger).  The contact table holds the
 three slots per node (filled with a finer walk), :func:`table_points` reads them where the
-cell's four nodes hold the same valleys and searches online where they do not (a valley forms,
-vanishes or becomes the deepest inside the cell: :func:`uniform_cell`).
+cell's four nodes hold the same valleys in the same slots, matches the nodes' valleys by wheel
+abscissa where they do not (a valley forms, vanishes or becomes the deepest inside the cell:
+:func:`uniform_cell`, :func:`matched_cell_points`), and searches online only where that
+matching is ambiguous.
 
 Load (vtsafety.contact.kernel): every slot point that overlaps the rail is a Hertz contact with
 its own approach, curvatures, ellipse and creep forces (the multi-Hertzian rule); the wheel's
@@ -35,8 +37,8 @@ import math
 
 from vtsafety._jit import njit
 from vtsafety.contact.geometry import (CONTACT_OK, S_GAP, S_PX, S_PY, S_PZ, S_STATUS, S_UR, S_UW, TABLE_SLOT_FIELDS,
-                                       _cell, _coarse_gap, _coarse_min, _corners, _frame, _refine, table_ridge,
-                                       table_slot)
+                                       _cell, _coarse_gap, _coarse_min, _corners, _frame, _refine,
+                                       ridge_from_corners, slot_from_corners, table_ridge, table_slot)
 
 MAX_POINTS = 3
 #: height of the ridge between two valleys of the gap for them to count as separate contacts [m];
@@ -217,13 +219,161 @@ def uniform_cell(cm, side, y, z, phi, rail_y, rail_z, rail_phi):
     return True
 
 
+#: least distance between two valleys' abscissae among a cell's nodes for them to count as
+#: different valleys when the nodes' valleys are matched (matched_cell_points) [m]
+MATCH_GAP = 2.0e-3
+
+
+@njit(inline="always")
+def _node_value(tab, s, i, j, e, field):
+    """Field ``field`` of slot ``e % 3`` at node ``e // 3`` (0-3: 00, 10, 01, 11) of cell (i, j)."""
+    k = e // MAX_POINTS
+    return tab[s, TABLE_SLOT_FIELDS * (e % MAX_POINTS) + field, i + (k & 1), j + (k >> 1)]
+
+
+@njit(inline="always")
+def _set_corner(k, u, c0, c1, c2, c3):
+    """Corner ``k`` of (c0, c1, c2, c3) set to ``u``; ``clash`` when it was set already."""
+    clash = False
+    if k == 0:
+        clash = math.isfinite(c0)
+        c0 = u
+    elif k == 1:
+        clash = math.isfinite(c1)
+        c1 = u
+    elif k == 2:
+        clash = math.isfinite(c2)
+        c2 = u
+    else:
+        clash = math.isfinite(c3)
+        c3 = u
+    return c0, c1, c2, c3, clash
+
+
+@njit(inline="always")
+def _ridge_candidate(tab, s, i, j, k, lo, hi):
+    """A ridge abscissa stored at node ``k`` of cell (i, j) between ``lo`` and ``hi``, or NaN."""
+    for slot in range(1, MAX_POINTS):
+        ur = _node_value(tab, s, i, j, MAX_POINTS * k + slot, 3)
+        if lo < ur < hi:
+            return ur
+    return math.nan
+
+
+@njit(refcount=False)
+def matched_cell_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
+    """The slots of :func:`table_points` in a cell whose nodes do not hold the same valleys in
+    the same slots: a valley forms or vanishes inside the cell, or the deepest point moves from
+    one valley to another (such as the tread and the gauge-side tread of the default pair near
+    the centred position).  The nodes' valleys are matched by wheel abscissa (in ascending
+    order, a new valley wherever consecutive abscissae are MATCH_GAP or more apart); each valley
+    is read from the table by the nodes that hold it (:func:`slot_from_corners`), the deepest
+    at the pose is slot 0, and the deepest other one on either side takes that side's slot (as
+    :func:`online_points` keeps them).  The ridge between slot 0 and a further point is the
+    highest of the nodes' ridge candidates between the two and their midpoint
+    (:func:`ridge_from_corners`).  A valley that has vanished at the pose shows no prominence
+    above that ridge, so its approach weight is 0.
+
+    Returns ``(ok, t0, t1, t2, q1, q2)``; ``ok`` is False (and the caller searches online) where
+    the matching is ambiguous: a node with two abscissae in one valley, a valley spreading over
+    SWAP_SPREAD or more across the nodes, or more than MAX_POINTS valleys."""
+    s, i, j, fx, fy, status = _cell(cm, side, y, z, phi, rail_y, rail_z, rail_phi)
+    tab = cm.table
+    n_entries = 4 * MAX_POINTS
+    taken = 0  # bit e: entry e (node e // 3, slot e % 3) placed
+    ta = _NONE
+    tb = _NONE
+    tc = _NONE
+    n_valleys = 0
+    c0 = c1 = c2 = c3 = math.nan
+    first = math.nan
+    prev = math.nan
+    while True:
+        # the smallest abscissa not yet placed (selection over at most 12 entries)
+        e_min = -1
+        u_min = math.inf
+        for e in range(n_entries):
+            if taken & (1 << e):
+                continue
+            u = _node_value(tab, s, i, j, e, 1)
+            if math.isfinite(u) and u < u_min:
+                u_min = u
+                e_min = e
+        if e_min >= 0 and math.isfinite(prev) and u_min - prev < MATCH_GAP:
+            taken |= 1 << e_min
+            c0, c1, c2, c3, clash = _set_corner(e_min // MAX_POINTS, u_min, c0, c1, c2, c3)
+            if clash or u_min - first >= SWAP_SPREAD:
+                return False, _NONE, _NONE, _NONE, _NO_RIDGE, _NO_RIDGE
+            prev = u_min
+            continue
+        if math.isfinite(prev):  # a valley is complete: read it
+            if n_valleys == MAX_POINTS:
+                return False, _NONE, _NONE, _NONE, _NO_RIDGE, _NO_RIDGE
+            t = slot_from_corners(cm, side, c0, c1, c2, c3, fx, fy, status, y, z, phi, psi, rail_y, rail_z,
+                                  rail_phi)
+            if n_valleys == 0:
+                ta = t
+            elif n_valleys == 1:
+                tb = t
+            else:
+                tc = t
+            n_valleys += 1
+        if e_min < 0:
+            break
+        taken |= 1 << e_min
+        c0 = c1 = c2 = c3 = math.nan
+        c0, c1, c2, c3, _ = _set_corner(e_min // MAX_POINTS, u_min, c0, c1, c2, c3)
+        first = u_min
+        prev = u_min
+    # the deepest valley at the pose, then the deepest other one on either side of it
+    t0 = ta
+    if tb[0] < t0[0] or not math.isfinite(t0[0]):
+        t0 = tb
+    if tc[0] < t0[0] or not math.isfinite(t0[0]):
+        t0 = tc
+    if not math.isfinite(t0[0]):
+        return False, _NONE, _NONE, _NONE, _NO_RIDGE, _NO_RIDGE
+    t1 = _NONE
+    t2 = _NONE
+    for v in range(3):
+        t = ta if v == 0 else (tb if v == 1 else tc)
+        if not math.isfinite(t[0]) or abs(t[1] - t0[1]) < MIN_SEPARATION:
+            continue
+        if t[1] < t0[1]:
+            if not t[0] >= t1[0]:
+                t1 = t
+        elif not t[0] >= t2[0]:
+            t2 = t
+    q1 = _NO_RIDGE
+    q2 = _NO_RIDGE
+    for slot in range(1, 3):
+        t = t1 if slot == 1 else t2
+        if not separate(t):
+            continue
+        lo = min(t0[1], t[1])
+        hi = max(t0[1], t[1])
+        q = ridge_from_corners(cm, side, _ridge_candidate(tab, s, i, j, 0, lo, hi),
+                               _ridge_candidate(tab, s, i, j, 1, lo, hi), _ridge_candidate(tab, s, i, j, 2, lo, hi),
+                               _ridge_candidate(tab, s, i, j, 3, lo, hi), fx, fy, t0[1], t[1], y, z, phi, psi,
+                               rail_y, rail_z, rail_phi, True)
+        if slot == 1:
+            q1 = q
+        else:
+            q2 = q
+    return True, t0, t1, t2, q1, q2
+
+
 @njit(refcount=False)
 def table_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """The three slots and two ridges from the contact table (slot 0 exactly ``_table``'s point),
     as :func:`online_points`; a ridge is evaluated only for a slot that overlaps the rail.  In a
-    cell whose nodes do not hold the same valleys (:func:`uniform_cell`) it is the online search
-    at the actual pose."""
+    cell whose nodes do not hold the same valleys in the same slots (:func:`uniform_cell`) it is
+    :func:`matched_cell_points` (the nodes' valleys matched by abscissa), and the online search
+    at the actual pose where that matching is ambiguous."""
     if not uniform_cell(cm, side, y, z, phi, rail_y, rail_z, rail_phi):
+        ok, t0, t1, t2, q1, q2 = matched_cell_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi)
+        if ok:
+            return t0, t1, t2, q1, q2
         return online_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi)
     t0 = table_slot(cm, side, 0, y, z, phi, psi, rail_y, rail_z, rail_phi)
     t1 = table_slot(cm, side, 1, y, z, phi, psi, rail_y, rail_z, rail_phi)
@@ -302,4 +452,4 @@ def fill_table(cm, shifts, rolls, table):
 
 
 __all__ = ["MAX_POINTS", "MIN_SEPARATION", "PROMINENCE", "approach_weight", "fill_table", "online_points",
-           "search_points", "separate", "table_points", "uniform_cell"]
+           "matched_cell_points", "search_points", "separate", "table_points", "uniform_cell"]
