@@ -136,3 +136,40 @@ def test_the_default_pair_runs_without_wheel_load_chatter():
     assert np.min(low) > 0.25 * p0 and np.max(high) < 1.75 * p0
     low1, high1, _ = _rigid_run("single")
     assert np.min(low1) < 0.1 * p0 and np.max(high1) > 2.0 * p0
+
+
+def test_table_cells_with_different_valleys_at_their_nodes_are_read_from_the_table():
+    """Cells whose nodes hold different valleys (one forms or vanishes inside the cell, or the
+    deepest point moves to the other one) are read by matching the nodes' valleys by wheel
+    abscissa (matched_cell_points), not by an online search; the wheelset's vertical force
+    agrees with the online search.  Random loaded poses of the default pair, 0.02-0.09 mm below
+    the rigid contact height (290 of these 1500 fall in such cells, carrying 23-250 kN):
+    largest difference measured 26 N (38 N over 552 such poses of 3000; 14 N in the cells whose
+    slots agree), so 100 N leaves room for round-off between builds while a lost or doubled
+    point (tens of kN) fails."""
+    from vtsafety.contact.points import matched_cell_points, uniform_cell
+
+    cms = _models()
+    table, online = cms[("table", "multi")], cms[("online", "multi")]
+    rng = np.random.default_rng(7)
+    rail, pos = np.zeros((2, 6)), np.zeros(2)
+    out_ws, out_rail, diag = np.zeros(6), np.zeros((2, 4)), np.zeros((2, N_DIAG))
+    diffs, matched, cells = [], 0, 0
+    for _ in range(1500):
+        y = rng.uniform(-4e-3, 4e-3)
+        rigid_contact_position(online, y, rail, pos)
+        ws = np.zeros(9)
+        ws[0], ws[1], ws[2], ws[3], ws[4] = (y, pos[0] - rng.uniform(2e-5, 9e-5), pos[1] + rng.uniform(-5e-5, 5e-5),
+                                             rng.uniform(-2e-3, 2e-3), 0.01)
+        sides = [s for s in (1, -1) if not uniform_cell(table, s, y, ws[1], ws[2], 0.0, 0.0, 0.0)]
+        if not sides:
+            continue
+        cells += len(sides)
+        matched += sum(bool(matched_cell_points(table, s, y, ws[1], ws[2], ws[3], 0.0, 0.0, 0.0)[0]) for s in sides)
+        wheelset_contact(table, ws, rail, 97.0, out_ws, out_rail, diag)
+        fz_table = out_ws[2]
+        wheelset_contact(online, ws, rail, 97.0, out_ws, out_rail, diag)
+        diffs.append(abs(fz_table - out_ws[2]))
+    assert len(diffs) > 100  # the poses do reach such cells (measured 290)
+    assert matched == cells  # none fell back to the online search
+    assert max(diffs) < 100.0, max(diffs)
