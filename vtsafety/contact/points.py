@@ -269,10 +269,12 @@ def matched_cell_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     order, a new valley wherever consecutive abscissae are MATCH_GAP or more apart); each valley
     is read from the table by the nodes that hold it (:func:`slot_from_corners`), the deepest
     at the pose is slot 0, and the deepest other one on either side takes that side's slot (as
-    :func:`online_points` keeps them).  The ridge between slot 0 and a further point is the
-    highest of the nodes' ridge candidates between the two and their midpoint
-    (:func:`ridge_from_corners`).  A valley that has vanished at the pose shows no prominence
-    above that ridge, so its approach weight is 0.
+    :func:`online_points` keeps them).  The ridge between slot 0 and a further point starts from
+    the highest of the nodes' ridge candidates between the two and their midpoint and is refined
+    to its maximum (:func:`ridge_from_corners`): the prominences above it set the approach
+    weights, and the candidates of nodes that held the valleys in other slots lie farther from
+    it.  A valley that has vanished at the pose shows no prominence above that ridge, so its
+    approach weight is 0.
 
     Returns ``(ok, t0, t1, t2, q1, q2)``; ``ok`` is False (and the caller searches online) where
     the matching is ambiguous: a node with two abscissae in one valley, a valley spreading over

@@ -16,6 +16,7 @@ import numpy as np
 
 from vtsafety.errors import ConfigError
 from vtsafety.indices import INDICES
+from vtsafety.report.render import page_units
 
 _DPI = 110
 
@@ -55,8 +56,8 @@ def _save(fig, stem: Path, header: Sequence[str], rows: Sequence[Sequence]) -> l
 
 
 def pretty_units(units: str) -> str:
-    """Units as printed on an axis: ``m/s^2`` -> ``m/s²``."""
-    return (units.replace("^-1", "⁻¹").replace("^2", "²").replace("^3", "³")) if units else units
+    """Units as printed on an axis: ``m/s^2`` -> ``m/s²`` (as in the page's text)."""
+    return page_units(units) if units else units
 
 
 def _unit(units: str) -> str:
