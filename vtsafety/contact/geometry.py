@@ -264,7 +264,7 @@ def _candidate(cm, side, u, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp
     return g, ur, px, py, pz, inside
 
 
-@njit(refcount=False)
+@njit(inline="always")
 def _table(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """Table fast path of :func:`_search` (same arguments and results): slot 0 of :func:`table_slot`."""
     return table_slot(cm, side, 0, y, z, phi, psi, rail_y, rail_z, rail_phi)
@@ -316,7 +316,7 @@ def _corner(k, u00, u10, u01, u11):
     return u11
 
 
-@njit(refcount=False)
+@njit(inline="always")
 def table_ridge(cm, side, slot, u0, uk, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """Ridge of the gap between the contact points at wheel abscissae ``u0`` (slot 0) and ``uk``
     (slot ``slot``) at the actual pose: (gap, wheel abscissa) of the highest of the table's
@@ -329,7 +329,7 @@ def table_ridge(cm, side, slot, u0, uk, y, z, phi, psi, rail_y, rail_z, rail_phi
                               rail_phi, False)
 
 
-@njit(inline="always")
+@njit(refcount=False)
 def ridge_from_corners(cm, side, u00, u10, u01, u11, fx, fy, u0, uk, y, z, phi, psi, rail_y, rail_z, rail_phi,
                        refine):
     """:func:`table_ridge` from the ridge candidates ``u00 .. u11`` of a cell's four nodes (NaN
@@ -376,7 +376,7 @@ def ridge_from_corners(cm, side, u00, u10, u01, u11, fx, fy, u0, uk, y, z, phi, 
     return gbest, ubest
 
 
-@njit(refcount=False)
+@njit(inline="always")
 def table_slot(cm, side, slot, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """Contact point of table slot ``slot`` (0: the deepest point; 1, 2: the separate valleys of
     vtsafety.contact.points); the tuple of :func:`_search`, gap NaN where no node of the cell
@@ -394,7 +394,10 @@ def table_slot(cm, side, slot, y, z, phi, psi, rail_y, rail_z, rail_phi):
                              rail_phi)
 
 
-@njit(inline="always")
+# The wrappers (_table, table_slot, table_ridge) are inlined and the readers are not: one call per
+# read, as when table_slot held the reader's body (a call passes the model's some forty arrays);
+# inlining the readers too doubled the compile time of the step kernel (BENCHMARKS.md).
+@njit(refcount=False)
 def slot_from_corners(cm, side, u00, u10, u01, u11, fx, fy, status, y, z, phi, psi, rail_y, rail_z, rail_phi):
     """:func:`table_slot` from the wheel abscissae ``u00 .. u11`` of one valley at a cell's four
     nodes (NaN where a node does not hold it), the pose's fractions ``fx, fy`` in the cell and
