@@ -325,7 +325,7 @@ def _consume(kind: str, path: Path, tmp_path: Path):
 
     ev = read_evolution(path)
     return [ev.first_passage, ev.reliability_min, ev.reliability_max, ev.probability_lost, ev.speed, ev.position,
-            *(a for n in ev.index_names for a in ev.indices[n].arrays.values())]
+            *(np.asarray(a) for n in ev.index_names for a in ev.indices[n].arrays.values())]  # surfaces read here
 
 
 @pytest.mark.timeout(600)

@@ -537,3 +537,34 @@ def test_several_compared_files_give_the_figure_12_layout_and_a_table(files, tmp
     res = CliRunner().invoke(app, ["report", str(files["mc"]), "-o", str(tmp_path / "x"), "--compare",
                                    str(files["pdem"]), "--compare", str(files["pdem"])])
     assert res.exit_code == 2 and "given twice" in res.output
+
+
+def test_surfaces_are_read_from_the_file_where_used_and_match_it(files):
+    from vtsafety.report.data import Surface, read_evolution
+
+    ev = read_evolution(files["pdem"])
+    with h5py.File(files["pdem"], "r") as f:
+        for name in ev.index_names:
+            for key in ("pdf", "cdf"):
+                surface = ev.indices[name].arrays[key]
+                stored = f[f"indices/{name}/{key}"][()]
+                assert isinstance(surface, Surface) and surface.shape == stored.shape
+                # the same bits as reading the dataset whole, for the whole, one speed, one section
+                assert np.array_equal(np.asarray(surface), stored, equal_nan=True)
+                assert np.array_equal(surface[1], stored[1], equal_nan=True)
+                assert np.array_equal(surface[0, 3], stored[0, 3], equal_nan=True)
+
+
+def test_a_surface_of_a_file_replaced_after_reading_is_refused(files, tmp_path):
+    from vtsafety.report.data import read_evolution
+
+    path = tmp_path / "e.h5"
+    shutil.copy(files["pdem"], path)
+    ev = read_evolution(path)
+    name = ev.index_names[0]
+    first = ev.indices[name].arrays["cdf"][0, 0]
+    shutil.copy(files["mc"], path.with_suffix(".new"))
+    path.with_suffix(".new").replace(path)  # what an atomic rewrite of the file does
+    with pytest.raises(StoreError, match="changed while the report read it"):
+        ev.indices[name].arrays["cdf"][0, 0]
+    assert first.shape == (ev.indices[name].arrays["x"].shape[1],)

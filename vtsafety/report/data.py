@@ -1,4 +1,4 @@
-"""Reading an ``evolution.h5`` file for the report: everything in memory, selections checked.
+"""Reading an ``evolution.h5`` file for the report: everything in memory but the surfaces, selections checked.
 
 The report never recomputes a density: every number it prints comes from the evolution file
 (``vts evolve``).  The only derived quantities are the verdicts, the extreme value at a
@@ -32,8 +32,56 @@ _PER_INDEX = (
     "first_passage_low", "first_passage_high", "cdf_band", "n_eff",
 )  # fmt: skip
 
+#: Per-index surfaces (float64[n_speed, n_pdf, n_grid], 8 MB per speed and index at 4001 positions)
+#: left on disk and read where the report uses them (:class:`Surface`).
+_SURFACES = ("pdf", "cdf")
+
 #: Speeds closer than this are the same speed [m/s] (0.0036 km/h; speeds are stored from km/h).
 SPEED_TOLERANCE = 1e-3
+
+
+def _stamp(path: Path) -> tuple[int, int, int]:
+    st = os.stat(path)
+    return st.st_ino, st.st_size, st.st_mtime_ns
+
+
+class Surface:
+    """One index's PDF or CDF surface, read from the evolution file where it is used.
+
+    ``surface[s]`` (one speed's float64[n_pdf, n_grid]), ``surface[s, row]`` (one section) or
+    ``np.asarray(surface)`` read just that part, so a report holds one surface at a time instead
+    of all of them (2 x 8 MB per index and speed at 4001 positions).  The file is the one
+    :func:`read_evolution` checked: a file replaced or rewritten since gives :class:`StoreError`,
+    as does a damaged chunk (its checksum fails), so no part of two files is ever mixed.
+    """
+
+    def __init__(self, path: Path, name: str, shape: tuple[int, ...], dtype, stamp: tuple[int, int, int]):
+        self.path, self.name, self.shape, self.dtype, self._stamp = path, name, shape, np.dtype(dtype), stamp
+
+    @property
+    def ndim(self) -> int:
+        return len(self.shape)
+
+    def __len__(self) -> int:
+        return self.shape[0]
+
+    def __getitem__(self, key) -> np.ndarray:
+        import h5py
+
+        try:
+            if _stamp(self.path) != self._stamp:
+                raise StoreError(f"{self.path}: the evolution file changed while the report read it; run the report again")
+            with h5py.File(self.path, "r") as f:
+                return np.asarray(f[self.name][key])
+        except (OSError, KeyError, RuntimeError, ValueError) as exc:
+            raise StoreError(f"{self.path}: damaged evolution file (/{self.name}: {exc})") from None
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        a = self[()]
+        return a if dtype is None else a.astype(dtype)
+
+    def __repr__(self) -> str:
+        return f"Surface({str(self.path)!r}, {self.name!r}, shape={self.shape})"
 
 
 @dataclasses.dataclass
@@ -134,7 +182,8 @@ def _read_sensitivity(f) -> dict | None:
 
 
 def read_evolution(path: str | os.PathLike) -> Evolution:
-    """Read an evolution file completely.
+    """Read an evolution file: everything but the PDF and CDF surfaces, which are :class:`Surface`
+    objects that read the part of the file they are asked for.
 
     Raises
     ------
@@ -146,6 +195,7 @@ def read_evolution(path: str | os.PathLike) -> Evolution:
 
     path = Path(path)
     with open_input(path, kind="evolution") as f:
+        stamp = _stamp(path)
         missing = [k for k in _ROOT if k not in f]
         if "indices" not in f:
             missing.append("indices")
@@ -171,7 +221,8 @@ def read_evolution(path: str | os.PathLike) -> Evolution:
                 limit_kind=kinds[i], limit_lower=float(lower[i]), limit_upper=float(upper[i]),
                 extreme_units=str(ga.get("extreme_units", units[i])),
                 extreme_definition=str(ga.get("extreme_definition", "")),
-                arrays={k: g[k][()] for k in _PER_INDEX},
+                arrays={k: (Surface(path, g[k].name.lstrip("/"), g[k].shape, g[k].dtype, stamp) if k in _SURFACES
+                            else g[k][()]) for k in _PER_INDEX},
             )  # fmt: skip
         for key in ("reliability_min", "reliability_max", "first_passage_reliability", "probability_lost"):
             values = f[key][()].astype(float)

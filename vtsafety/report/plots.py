@@ -8,6 +8,7 @@ missing.
 
 from __future__ import annotations
 
+import gc
 import math
 from pathlib import Path
 from typing import Sequence
@@ -47,6 +48,10 @@ def _save(fig, stem: Path, header: Sequence[str], rows: Sequence[Sequence]) -> l
     png, svg, table = stem.with_suffix(".png"), stem.with_suffix(".svg"), stem.with_suffix(".csv")
     fig.savefig(png, format="png")
     fig.savefig(svg, format="svg")
+    # a figure is a web of reference cycles that only the cycle collector frees: without this, a
+    # report's memory grows by ~100 MB per uncollected PDF-surface figure
+    fig.clear()
+    gc.collect()
     with open(table, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(header)
