@@ -568,3 +568,24 @@ def test_a_surface_of_a_file_replaced_after_reading_is_refused(files, tmp_path):
     with pytest.raises(StoreError, match="changed while the report read it"):
         ev.indices[name].arrays["cdf"][0, 0]
     assert first.shape == (ev.indices[name].arrays["x"].shape[1],)
+
+
+def test_a_pdf_map_with_more_sections_than_pixel_columns_shows_block_means():
+    from vtsafety.report.plots import SURFACE_COLUMNS, surface_columns
+
+    rng = np.random.default_rng(3)
+    s = np.linspace(100.0, 1100.0, 4001)
+    p = rng.random((s.size, 16))
+    shown_s, shown_p, k = surface_columns(s, p)
+    assert k == 6 and shown_s.size == 667 <= SURFACE_COLUMNS  # ceil(4001 / 800) sections per column
+    # each column is its block's mean (the last block holds the remaining 4001 - 666 * 6 = 5)
+    assert np.allclose(shown_p[10], p[60:66].mean(axis=0), rtol=1e-14)
+    assert np.allclose(shown_p[-1], p[3996:].mean(axis=0), rtol=1e-14)
+    assert shown_s[0] == pytest.approx(s[:6].mean(), rel=1e-14)
+    # no probability is lost: the columns' densities weighted by block length sum to the whole
+    counts = np.append(np.full(666, 6.0), 5.0)
+    assert np.allclose((shown_p * counts[:, None]).sum(axis=0), p.sum(axis=0), rtol=1e-12)
+    # up to the limit every section is drawn as it is
+    few_s, few_p, one = surface_columns(s[:800], p[:800])
+    assert one == 1 and np.array_equal(few_s, s[:800])
+    assert np.array_equal(few_p, p[:800])

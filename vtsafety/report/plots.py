@@ -21,6 +21,9 @@ from vtsafety.report.render import page_units
 
 _DPI = 110
 
+#: Most mileage columns a PDF-surface map draws (its axes are ~560 pixels wide at _DPI).
+SURFACE_COLUMNS = 800
+
 
 def require_matplotlib() -> None:
     """Raise :class:`ConfigError` (exit 2) with the install hint when matplotlib is missing."""
@@ -103,6 +106,22 @@ def _limit_lines(ax, kind: str, lower: float, upper: float, vertical: bool) -> N
         (ax.axvline if vertical else ax.axhline)(v, **kw)
 
 
+def surface_columns(positions: np.ndarray, p: np.ndarray, most: int = SURFACE_COLUMNS) -> tuple[np.ndarray, np.ndarray, int]:
+    """The sections a PDF-surface map draws: all of them up to ``most``, else block means.
+
+    With more sections than the map has pixel columns, each column shows the mean density of a
+    block of ``k`` consecutive sections (what a pixel can show) at the block's mean mileage,
+    rather than every k-th section; the drawing then holds ~30 MB instead of ~120 MB at 4001
+    sections.  Returns (positions float64[n_shown], p float64[n_shown, n_grid], k).
+    """
+    if positions.size <= most:
+        return positions, p, 1
+    k = -(-positions.size // most)
+    starts = np.arange(0, positions.size, k)
+    counts = np.diff(np.append(starts, positions.size)).astype(float)
+    return np.add.reduceat(positions, starts) / counts, np.add.reduceat(p, starts, axis=0) / counts[:, None], k
+
+
 def pdf_surface(stem: Path, *, title: str, units: str, positions: np.ndarray, x: np.ndarray,
                 pdf: np.ndarray, limit: tuple[str, float, float], n_slices: int = 5, name: str = "x") -> list[Path]:  # fmt: skip
     """PDF p(x, s) as a colour map over mileage s and index x, with slices at a few sections.
@@ -115,14 +134,18 @@ def pdf_surface(stem: Path, *, title: str, units: str, positions: np.ndarray, x:
     p = np.where(np.isfinite(pdf), np.clip(pdf, 0.0, None), 0.0)
     density = _unit(f"1/({units})" if units not in ("", "1") else "")
     label = quantity(name) + _unit(units)
+    surface_title = "PDF surface"
     if positions.size >= 2:
-        mesh = a0.pcolormesh(positions, x, p.T, shading="nearest", cmap="viridis", rasterized=True)
+        shown_s, shown_p, k = surface_columns(positions, p)
+        if k > 1:
+            surface_title += f" (mean of {k} sections per column)"
+        mesh = a0.pcolormesh(shown_s, x, shown_p.T, shading="nearest", cmap="viridis", rasterized=True)
         fig.colorbar(mesh, ax=a0, label="p(x, s)" + density)
     else:
         a0.plot(x, p[0])
     a0.set_xlabel("mileage s [m]")
     a0.set_ylabel(label)
-    a0.set_title("PDF surface")
+    a0.set_title(surface_title)
     _limit_lines(a0, *limit, vertical=False)
     rows = np.unique(np.linspace(0, positions.size - 1, min(n_slices, positions.size)).round().astype(int))
     for r in rows:
