@@ -16,6 +16,11 @@ bar >= 0.25).  Compilation is excluded (a warm-up run first; the first call says
 
     python scripts/bench_solver.py [--json] [--dt 1e-4] [--length 100]
     python scripts/bench_solver.py --paper [--window 160,250,400] [--seed 1] [--json]
+    python scripts/bench_solver.py --scenario configs/paper-350kmh.yaml [--length 100] [--json]
+
+``--scenario``: the same per-part profile for a scenario's own model as it ships (the converged
+rail modes and their time step, its moving segment, its contact pairing and points), on one
+deterministic sample of ``--length`` m after the scenario's lead-in.
 
 ``--paper``: only the paper's study layout (100 m lead-in + 1000 m evaluation at 350 km/h,
 CRTS II slab track, table contact), on the fixed segment holding the whole run and on moving
@@ -156,6 +161,74 @@ def _paper(args) -> int:
     return 0
 
 
+def _scenario(args) -> int:
+    """The per-part profile of a shipped scenario's own model (its rail modes, time step, moving
+    segment and contact), on a run of ``--length`` m after the scenario's lead-in."""
+    import yaml
+
+    from vtsafety import study
+    from vtsafety.config import load_scenario, scenario_from_text, scenario_to_yaml
+    from vtsafety.contact.kernel import N_DIAG
+    from vtsafety.dynamics import run_sample
+    from vtsafety.samples import create_deterministic_set
+    from vtsafety.track import build_track, new_track_state, track_static
+
+    data = yaml.safe_load(scenario_to_yaml(load_scenario(args.scenario)))
+    data["solver"]["evaluation_length"] = f"{args.length:g} m"
+    scenario = scenario_from_text(yaml.safe_dump(data))
+    model = study.build_model(scenario)
+    x = study.irregularity_grid(scenario)
+    rail = create_deterministic_set(scenario).rail_irregularity(0, x)
+    speed = float(scenario.operation.speeds[0])
+    dt = float(model.solver.dt)
+    sim = scenario.run_length() / speed
+    steps = sim / dt
+    t0 = time.perf_counter()
+    run_sample(model, x=x, rail_irregularity=rail, speed=speed)
+    print(f"{args.scenario}: {scenario.solver.lead_in:g} m + {args.length:g} m at {3.6 * speed:g} km/h, "
+          f"dt = {dt:.4g} s, {model.track_model.n_modes} rail modes, segment {model.track_model.length:g} m "
+          f"(first call, compile or cache load: {time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+    wall = min(run_sample(model, x=x, rail_irregularity=rail, speed=speed).wall_time_s for _ in range(args.repeat))
+    parts = {}
+    n = 20000
+    X, V, u = np.zeros(35), np.zeros(35), np.zeros(4)
+    _loop_vehicle(model.vehicle, X, V, u, speed, np.zeros(35), np.zeros(4), np.zeros(16), 10)
+    parts["vehicle"] = 1e6 * _time_call(lambda: _loop_vehicle(model.vehicle, X, V, u, speed, np.zeros(35), np.zeros(4),
+                                                              np.zeros(16), n)) / n  # fmt: skip
+    ws = np.zeros(9)
+    ws[1] = -1e-4
+    args_c = (model.contact_profile, ws, np.zeros((2, 6)), speed, np.zeros(6), np.zeros((2, 4)), np.zeros((2, N_DIAG)))
+    _loop_contact(*args_c, 10)
+    parts["contact (4 wheelsets)"] = 1e6 * _time_call(lambda: _loop_contact(*args_c, n // 4)) / (n // 4)
+    tp = study.track_params(scenario)._replace(run_length=scenario.run_length() + 5.0,
+                                               vehicle_length=study.vehicle_length(scenario))
+    cost = {}
+    for name, variant in (("rails", tp._replace(slab_model="rigid")), ("rails+slab", tp)):
+        tm = build_track(variant)
+        st = new_track_state(tm)
+        x_loads = tm.x_start - np.array([0.0, 2.5, 17.5, 20.0])
+        loads = np.zeros((4, 2, 4))
+        loads[:, :, 1] = -57e3
+        track_static(tm, st, x_loads, loads)
+        out = np.zeros((4, 2, 6))
+        _loop_track(tm, st, x_loads.copy(), loads, dt, speed, out, 10)
+        cost[name] = 1e6 * _time_call(lambda: _loop_track(tm, st, x_loads.copy(), loads, dt, speed, out, n // 4)) / (n // 4)
+    parts["rails (both, all modes, fasteners)"] = cost["rails"]
+    parts["slab/base (Newmark part)"] = cost["rails+slab"] - cost["rails"]
+    full = 1e6 * wall / steps
+    parts["other (integrator, filters, channels, output, segment transfer; by difference)"] = (
+        full - parts["vehicle"] - parts["contact (4 wheelsets)"] - cost["rails+slab"])
+    print(f"full run: wall {wall:.3f} s for {sim:.3f} s simulated ({steps:.0f} steps): RTF {sim / wall:.2f}, "
+          f"{full:.2f} us/step")
+    for k, v in parts.items():
+        print(f"  {k:72s} {v:8.2f} us/step")
+    if args.json:
+        print(json.dumps({"scenario": str(args.scenario), "dt": dt, "rail_modes": int(model.track_model.n_modes),
+                          "segment_m": float(model.track_model.length), "wall_s": wall, "simulated_s": sim,
+                          "rtf": sim / wall, "us_per_step": full, "parts_us_per_step": parts}))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="also print one JSON line")
@@ -168,7 +241,13 @@ def main(argv=None) -> int:
                     help="moving segment length(s) [m], comma-separated (with --paper)")
     ap.add_argument("--seed", type=int, default=1, help="irregularity sample seed (with --paper)")
     ap.add_argument("--window-step", type=float, default=10.0, help="moving segment transfer step [m]")
+    ap.add_argument("--scenario", default=None,
+                    help="profile this scenario's own model instead (e.g. configs/paper-350kmh.yaml): "
+                         "its rail modes, time step and contact, --length m after its lead-in")
+    ap.add_argument("--repeat", type=int, default=2, help="full runs timed (the best counts; with --scenario)")
     args = ap.parse_args(argv)
+    if args.scenario:
+        return _scenario(args)
     if args.paper:
         return _paper(args)
 
