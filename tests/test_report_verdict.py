@@ -168,3 +168,48 @@ def test_a_scenario_that_derails_is_reported_as_failing_with_its_reasons(tmp_pat
         assert r["verdict"] == "fail", r
         if r["first_passage_reliability"] is not None:
             assert r["first_passage_reliability"] <= 1.0 - sp["probability_lost"] + 1e-12
+
+
+def test_a_first_passage_reliability_above_the_lowest_instantaneous_one_never_decides(tmp_path):
+    """R_fp <= min_s R(s) exactly; with 16 PDEM points of white-noise histories the two densities'
+    numerical errors reverse the order for some indices (measured: 5 of 14 index-speed pairs, by
+    up to 0.037).  The verdict must then be decided on the lower, instantaneous value."""
+    from _histories_factory import PAPER_CHANNELS
+
+    from vtsafety.report.analysis import decisive_reliability
+
+    rng = np.random.default_rng(0)
+    pos = np.linspace(0.0, 20.0, 41)
+    scale = np.array([0.1, 0.1, 0.05, 0.05, 4e3, 0.2, 0.3])
+    h = rng.normal(size=(2, 16, 7, pos.size)) * scale[None, None, :, None]
+    hist = write_histories(tmp_path / "h.h5", histories=h, probability=np.full(16, 1 / 16), channels=PAPER_CHANNELS,
+                           positions=pos, speeds=[300 / 3.6, 350 / 3.6], sampling_method="sobol")
+    ev = tmp_path / "e.h5"
+    evolve_file(hist, ev, force=True)
+    import h5py
+
+    with h5py.File(ev, "r") as f:
+        fp, rmin = f["first_passage_reliability"][()], f["reliability_min"][()]
+        names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["index"][()]]
+    reversed_ = np.argwhere(fp > rmin + ROUND_OFF)
+    assert reversed_.shape[0] >= 1, "the case no longer shows the inconsistency it tests"
+    s, i = (int(v) for v in reversed_[0])
+    # a required reliability between the two: R_fp alone would pass, the instantaneous one fails
+    required = 0.5 * (fp[s, i] + rmin[s, i])
+    summary = json.loads((build_report(ev, tmp_path / "r", required_reliability=required, plots=False)
+                          / "summary.json").read_text())
+    res = {(r["index"], r["speed_kmh"]): r for r in summary["results"]}
+    r = res[(names[i], [300.0, 350.0][s])]
+    assert r["first_passage_reliability"] >= required
+    assert r["verdict"] == "fail" and r["verdict_reliability"] == pytest.approx(rmin[s, i], abs=0)
+    assert "lowest instantaneous reliability" in r["reason"]
+    assert summary["overall"]["verdict"] == "fail"
+    for (name, kmh), r in res.items():  # elsewhere the verdict is R_fp's and carries no note
+        k, j = [300.0, 350.0].index(kmh), names.index(name)
+        if fp[k, j] <= rmin[k, j] + ROUND_OFF:
+            assert r["verdict_reliability"] == r["first_passage_reliability"] and not r["reason"]
+    page = (tmp_path / "r" / "index.html").read_text()
+    assert f">FAIL {rmin[s, i]:.6f} *<" in page  # the verdict matrix shows the deciding number, marked
+    assert decisive_reliability(0.99, 0.98)[0] == 0.98 and decisive_reliability(0.98, 0.99) == (0.98, "")
+    value, note = decisive_reliability(math.nan, 0.5)
+    assert math.isnan(value) and note == ""  # no first-passage number: the verdict says unavailable

@@ -12,7 +12,13 @@ reliability p_req::
 Equivalently the value of W at probability p_req lies within the limit.  A reliability that
 equals p_req to within :data:`ROUND_OFF` (the round-off of summing point probabilities) counts
 as equal, so a limit placed exactly at the p_req quantile of W passes.  The instantaneous
-reliability along the mileage (the paper's Table 3) is always >= R_fp and is reported beside it.
+reliability along the mileage (the paper's Table 3), R(s) = P(X(s) safe), is reported beside it.
+
+Exactly, R_fp <= min_s R(s): staying safe over the window implies staying safe at every section.
+The two come from different densities, though (the extreme value's and the process's own at each
+section), and with few points their numerical errors can reverse the order.  Then the verdict
+takes the lower, min_s R(s), and says so (:func:`decisive_reliability`): an inconsistency of the
+numbers never makes a verdict more favourable.
 """
 
 from __future__ import annotations
@@ -39,6 +45,21 @@ class Verdict(NamedTuple):
 
     verdict: str  # one of VERDICTS
     reason: str  # one line, empty for pass/fail
+
+
+def decisive_reliability(first_passage: float, reliability_min: float) -> tuple[float, str]:
+    """The reliability a verdict is decided on, and a note when it is not R_fp (module docstring).
+
+    Returns ``(first_passage, "")`` when R_fp <= min_s R(s) (to :data:`ROUND_OFF`) or either is
+    NaN, else ``(reliability_min, note)``: the first-passage reliability exceeds the lowest
+    instantaneous one, which is impossible exactly, so the lower value decides.
+    """
+    if math.isfinite(first_passage) and math.isfinite(reliability_min) and reliability_min < first_passage - ROUND_OFF:
+        return reliability_min, (
+            f"decided on the lowest instantaneous reliability {reliability_min:.6g}: the first-passage "
+            f"reliability {first_passage:.6g} exceeds it, which the exact values never do (a numerical "
+            "inconsistency between the two densities, largest with few points; more points reduce it)")
+    return first_passage, ""
 
 
 def verdict(first_passage: float, required: float, limit_kind: str, points_used: int = 1) -> Verdict:

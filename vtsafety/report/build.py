@@ -244,7 +244,10 @@ def _plan(ev: Evolution, names: Sequence[str], speed_rows: Sequence[int], requir
         a = d.arrays
         for s in speed_rows:
             fp = float(ev.first_passage[s, i])
-            vd = analysis.verdict(fp, required, d.limit_kind, int(ev.points_used[s]))
+            decisive, note = analysis.decisive_reliability(fp, float(ev.reliability_min[s, i]))
+            vd = analysis.verdict(decisive, required, d.limit_kind, int(ev.points_used[s]))
+            if note and vd.verdict in (analysis.PASS, analysis.FAIL):
+                vd = analysis.Verdict(vd.verdict, note)
             lost = float(ev.probability_lost[s])
             if d.limit_kind != "none" and 1.0 - lost < required - analysis.ROUND_OFF:
                 # decided by the failed samples alone, whatever the finished ones did (also when
@@ -268,6 +271,7 @@ def _plan(ev: Evolution, names: Sequence[str], speed_rows: Sequence[int], requir
                 "first_passage_reliability": _prob(fp),
                 "first_passage_low": _prob(a["first_passage_low"][s]),
                 "first_passage_high": _prob(a["first_passage_high"][s]),
+                "verdict_reliability": _prob(decisive),
                 "extreme_at_required": w_req, "extreme_limit": _num(d.extreme_limit()),
                 "extreme_units": d.extreme_units, "levels": levels,
                 "verdict": vd.verdict, "reason": vd.reason,
@@ -533,13 +537,14 @@ def _write_tables(tdir: Path, summary: dict) -> list[Path]:
         [r["index"], units[r["index"]], r["speed_kmh"], limits[r["index"]]["kind"], limits[r["index"]]["lower"],
          limits[r["index"]]["upper"], r["reliability_min"], r["reliability_max"], r["first_passage_reliability"],
          r["first_passage_low"], r["first_passage_high"], summary["required_reliability"], r["extreme_at_required"],
-         r["extreme_limit"], r["extreme_units"], r["verdict"]]
+         r["extreme_limit"], r["extreme_units"], r["verdict"], r["verdict_reliability"]]
         for r in res
     ]  # fmt: skip
     files.append(_csv(tdir / "reliability.csv",
                       ["index", "units", "speed_kmh", "limit_kind", "limit_lower", "limit_upper", "reliability_min",
                        "reliability_max", "first_passage_reliability", "first_passage_low", "first_passage_high",
-                       "required_reliability", "extreme_at_required", "extreme_limit", "extreme_units", "verdict"],
+                       "required_reliability", "extreme_at_required", "extreme_limit", "extreme_units", "verdict",
+                       "verdict_reliability"],
                       rows))  # fmt: skip
     rows = [[r["index"], r["speed_kmh"], lv["probability"], lv["value"], r["extreme_units"]]
             for r in res for lv in r["levels"]]  # fmt: skip

@@ -81,6 +81,8 @@ def verdict_line(r: dict, summary: dict, limit_text: str) -> str:
     head = f"{r['verdict'].upper().replace('_', ' ')}  {r['index']} at {r['speed_kmh']:g} km/h"
     if r["verdict"] in ("pass", "fail"):
         rel = "≥" if r["verdict"] == "pass" else "<"
+        if r["reason"]:  # decided on the lowest instantaneous reliability (analysis.decisive_reliability)
+            return f"{head}: reliability {_f(r['verdict_reliability'], 6)} {rel} required {req:g}, {r['reason']}"
         unit = "" if r["extreme_units"] in ("", "1") else f" {r['extreme_units']}"
         return (f"{head}: first-passage reliability {_f(r['first_passage_reliability'], 6)} {rel} required "
                 f"{req:g} (limit {limit_text}; extreme value at {100 * req:g} %: {_g(r['extreme_at_required'])}{unit}, "
@@ -133,7 +135,8 @@ def _tables(summary: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
         for v in speeds:
             r = res.get((n, v))
             cells.append("n/a" if r is None else
-                         f"{r['verdict'].upper().replace('_', ' ')} {_f(r['first_passage_reliability'], 6)}")
+                         f"{r['verdict'].upper().replace('_', ' ')} {_f(r['verdict_reliability'], 6)}"
+                         + (" *" if r["verdict_reliability"] != r["first_passage_reliability"] else ""))
         rows.append([n, ""] + cells)
     out["matrix"] = (["index", ""] + [f"{v:g} km/h" for v in speeds], rows)
     lim = {d["name"]: d["limit"]["text"] for d in summary["indices"]}
