@@ -101,6 +101,7 @@ def test_every_file_kind_is_plain_hdf5_with_units_and_descriptions(study):
             def check(path, obj):
                 if isinstance(obj, h5py.Dataset):
                     assert "units" in obj.attrs and "description" in obj.attrs, (name, path)
+                    assert obj.attrs.get("long_name") == obj.attrs["description"], (name, path)  # CF
                     obj[()]  # readable without vtsafety (Fletcher-32 is a standard HDF5 filter)
 
             f.visititems(check)

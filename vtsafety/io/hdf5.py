@@ -9,8 +9,9 @@ Every file has, on its root group:
   ``seed`` (string: 128-bit seeds do not fit an HDF5 integer), and the scenario itself as the
   string dataset ``/scenario_yaml``.
 
-Every dataset has ``units`` and ``description`` attributes; axes are HDF5 dimension scales so that
-xarray / h5netcdf open the files with named dimensions.
+Every dataset has ``units`` and ``description`` attributes, the description also as CF's
+``long_name``; axes are HDF5 dimension scales so that xarray / h5netcdf open the files with named
+dimensions.
 
 Integrity (root attribute ``checksums``): every dataset of fixed-size values is chunked with
 HDF5's Fletcher-32 filter, which HDF5 verifies on every chunk it reads; every text dataset of
@@ -159,7 +160,7 @@ def write_provenance(f: h5py.File, *, kind: str, scenario_yaml: str, seed: int |
     f.attrs["checksums"] = CHECKSUMS
     ds = f.create_dataset("scenario_yaml", data=scenario_yaml, dtype=STRING_DTYPE)
     ds.attrs["units"] = ""
-    ds.attrs["description"] = "The fully resolved scenario this file was produced from (YAML text)"
+    ds.attrs["description"] = ds.attrs["long_name"] = "The fully resolved scenario this file was produced from (YAML text)"
     ds.attrs["sha256"] = content_sha256(ds)
 
 
@@ -212,7 +213,7 @@ def add_dimension(
     """Create a coordinate dataset ``name`` and make it a dimension scale called ``name``."""
     ds = _create(group, name, np.asarray(values))
     ds.attrs["units"] = units
-    ds.attrs["description"] = description
+    ds.attrs["description"] = ds.attrs["long_name"] = description
     ds.make_scale(name)
     return ds
 
@@ -241,7 +242,7 @@ def add_dataset(
     if len(dims) != ds.ndim:
         raise ValueError(f"{name}: {len(dims)} dims for a {ds.ndim}-d dataset")
     ds.attrs["units"] = units
-    ds.attrs["description"] = description
+    ds.attrs["description"] = ds.attrs["long_name"] = description
     root = group.file
     for axis, dim in enumerate(dims):
         ds.dims[axis].label = dim
