@@ -50,6 +50,8 @@ def test_run_without_matplotlib_writes_a_tables_only_report(tmp_path, monkeypatc
 
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name, *a))
+    # as on a first run (empty numba cache): vts run must say that it compiles, before it does
+    monkeypatch.setattr("vtsafety._jit.cache_is_warm", lambda module, function: False)
     (tmp_path / "s.yaml").write_text(
         "irregularity: {wavelength_min: 2, wavelength_max: 40, frequencies: 512}\n"
         "sampling: {points: 4, seed: 2, probability_accuracy: 0.2}\n"
@@ -60,6 +62,9 @@ def test_run_without_matplotlib_writes_a_tables_only_report(tmp_path, monkeypatc
     stages = run_study(tmp_path / "s.yaml", tmp_path / "run", log=messages.append)
     assert [s.name for s in stages] == ["sample", "simulate", "evolve", "report"]
     assert any("matplotlib is not installed" in m for m in messages)
+    said = [m for m in messages if m.startswith("compiling")]
+    assert len(said) == 2 and "numerical kernels" in said[0] and "GDEE kernels" in said[1]
+    assert messages.index(said[0]) < next(i for i, m in enumerate(messages) if m.startswith("simulate:"))
     report = tmp_path / "run" / "report"
     assert (report / "summary.json").exists() and (report / "tables" / "table3.csv").exists()
     assert not list(report.rglob("*.png"))

@@ -141,7 +141,7 @@ def run_study(
     # 2. simulate (resume: never recomputes a finished sample)
     t0 = time.perf_counter()
     with progress_factory("simulate") as progress:
-        summary = simulate_file(samples_path, histories_path, jobs=jobs, resume=True, progress=progress)
+        summary = simulate_file(samples_path, histories_path, jobs=jobs, resume=True, progress=progress, log=log)
     status = "ran" if summary.ran else "reused"
     stages.append(StageReport("simulate", status, time.perf_counter() - t0, summary.output,
                               f"{summary.ok} ok, {summary.failed} failed, {summary.ran} run now"))
@@ -163,7 +163,7 @@ def run_study(
     else:
         with progress_factory("evolve") as progress:
             evolve_file(histories_path, evolution_path, levels=levels, grid=grid, force=True, jobs=jobs,
-                        progress=(lambda done, total, label: progress(done, total, 0)))
+                        progress=(lambda done, total, label: progress(done, total, 0)), log=log)
         state.record("evolve", key, evolution_path)
         status = "ran"
     stages.append(StageReport("evolve", status, time.perf_counter() - t0, evolution_path))

@@ -598,7 +598,7 @@ def _fill(partial: Path, samples: SampleSet, speeds, spec: ChannelSpec, position
             # rate and ETA are those of the samples; with workers, they then load the cache and
             # never race to write it
             if log and getattr(runner, "needs_compiling", lambda: False)():
-                log("compiling the numerical kernels: about a minute on a first run (cached afterwards)")
+                log("compiling the numerical kernels: one to three minutes on a first run (cached afterwards)")
             t0 = time.perf_counter()
             runner.warm_up(samples)
             if log and time.perf_counter() - t0 > 5.0:

@@ -458,6 +458,10 @@ def evolve_file(
                 # the report can say FAIL instead of having nothing to say
                 say("no sample finished at any speed: every result is NaN and all the probability counts as exceedance")
             if use == "pdem":
+                from vtsafety._jit import cache_is_warm
+
+                if not cache_is_warm("pdem.kernels", "evolve_points"):
+                    say("compiling the GDEE kernels: a few seconds on a first run (cached afterwards)")
                 dt = _warm_up()
                 if dt > 0.5:
                     say(f"compiled the GDEE kernels in {dt:.1f} s (cached for later runs)")
