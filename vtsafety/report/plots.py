@@ -164,14 +164,17 @@ def _draw_cdfs(a, curves: Sequence[tuple], *, linewidth: float) -> list[list]:
     """Draw ``(label, x, F[, style])`` curves on axes ``a`` (style: colour, line style and ``band``,
     the half-width of a band drawn around the curve); return the rows label, x, F, band."""
     rows = []
+    named = set()  # one legend entry per distinct band (the speeds of one Monte Carlo set share it)
     for curve in curves:
         label, x, f = curve[:3]
         style = dict(curve[3]) if len(curve) > 3 else {}
         band = style.pop("band", None)
         (line,) = a.plot(x, f, linewidth=linewidth, label=label, **style)
         if band is not None and math.isfinite(band) and band > 0:
+            text = f"DKW band ±{band:.3f}"
             a.fill_between(x, np.clip(f - band, 0, 1), np.clip(f + band, 0, 1), color=line.get_color(), alpha=0.15,
-                           linewidth=0, label=f"DKW band ±{band:.3f}")
+                           linewidth=0, label=text if text not in named else "_nolegend_")
+            named.add(text)
         rows += [[label, float(xi), float(fi), float(band) if band is not None else math.nan] for xi, fi in zip(x, f)]
     return rows
 
@@ -203,7 +206,7 @@ def cdf_panels(stem: Path, *, title: str, panels: Sequence[tuple]) -> list[Path]
     n = len(panels)
     cols = 2 if n > 1 else 1
     rows_n = (n + cols - 1) // cols
-    fig, ax = _figure(rows_n, cols, size=(6.0 * cols, 3.6 * rows_n))
+    fig, ax = _figure(rows_n, cols, size=(6.0 * cols, 5.0 * rows_n))
     rows = []
     for k, (name, units, curves, limit) in enumerate(panels):
         a = ax[k // cols, k % cols]
@@ -213,7 +216,7 @@ def cdf_panels(stem: Path, *, title: str, panels: Sequence[tuple]) -> list[Path]
         a.set_xlabel(quantity(name) + _unit(units))
         a.set_ylabel("F(x)")
         a.grid(alpha=0.3)
-        a.legend(fontsize="x-small", loc="lower right")
+        a.legend(fontsize="x-small", loc="upper center", bbox_to_anchor=(0.5, -0.2), borderaxespad=0.0)
     for k in range(n, rows_n * cols):
         ax[k // cols, k % cols].set_visible(False)
     fig.suptitle(title)
