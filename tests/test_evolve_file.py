@@ -210,3 +210,35 @@ def test_each_speed_is_evolved_on_its_own(tmp_path):
         for key in ("pdf", "mean", "reliability", "extreme_pdf", "first_passage_reliability"):
             assert np.all(np.isnan(d[key][1])), f"{name}/{key}"
         assert d["substeps"][1] == 0
+
+
+def test_a_histories_file_written_with_plain_h5py_to_the_readme_contract_is_evolved_and_reported(tmp_path):
+    """The README's 'histories file from another solver': the required datasets and attributes
+    only, no scenario, provenance or checksums, NaN extremes; Monte Carlo by sampling_method."""
+    from vtsafety.report import build_report
+
+    rng = np.random.default_rng(0)
+    n_p, n_x = 50, 21
+    h = 0.1 * rng.normal(size=(1, n_p, 2, n_x))
+    path = tmp_path / "other-solver.h5"
+    with h5py.File(path, "w") as f:
+        f.attrs.update(vts_kind="histories", vts_format=2, complete=True, sampling_method="mc")
+        text = h5py.string_dtype()
+        f["speed"], f["point"], f["position"] = np.array([350 / 3.6]), np.arange(n_p), np.linspace(0.0, 20.0, n_x)
+        f["channel"] = np.array(["derailment_left", "carbody_acc_lateral"], dtype=text)
+        f["histories"] = h
+        f["extreme_max"] = f["extreme_min"] = np.full((1, n_p, 2), np.nan)
+        f["probability"], f["status"] = np.full(n_p, 1 / n_p), np.ones((1, n_p), np.int8)
+        f["channel_units"] = np.array(["1", "m/s^2"], dtype=text)
+        f["limit_kind"] = np.array(["upper", "absolute"], dtype=text)
+        f["limit_upper"], f["limit_lower"] = np.array([0.8, 2.5]), np.array([np.nan, np.nan])
+    summary = evolve_file(path, tmp_path / "e.h5")
+    assert summary.method == "mc" and summary.points_used == [n_p]
+    # the extremes were NaN: taken from the histories, so the Monte Carlo extreme CDF is theirs
+    with h5py.File(tmp_path / "e.h5", "r") as f:
+        w = f["indices/derailment_left/extreme_quantile"][0]
+        levels = f["level"][()]
+    top = np.sort(h[0, :, 0].max(axis=1))
+    assert w[-1] == top[int(np.ceil(levels[-1] * n_p)) - 1]
+    rep = build_report(tmp_path / "e.h5", tmp_path / "rep", plots=False)
+    assert (rep / "summary.json").exists()

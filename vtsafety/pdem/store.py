@@ -250,7 +250,7 @@ def read_histories_input(f: h5py.File, path: Path) -> HistoriesInput:
         if CONICITY in f and f[CONICITY].shape == (n_s, n_p):
             par["conicity"] = f[CONICITY][()].astype(float)
     return HistoriesInput(
-        path=path, attrs=attrs, scenario_yaml=read_scenario_yaml(f), speed=speed, point=point,
+        path=path, attrs=attrs, scenario_yaml=read_scenario_yaml(f) if "scenario_yaml" in f else "", speed=speed, point=point,
         channel=channel, position=position, probability=probability, status=status,
         status_reason=reason, channel_units=units, channel_description=desc, limits=limits, ride=ride, **par,
     )  # fmt: skip
