@@ -666,10 +666,10 @@ def _make_plots(pdir: Path, ev: Evolution, other: Evolution | None, summary: dic
                 dtxt = "n/a" if diff is None else f"{diff:.4f}"
                 # both curves of a speed in its colour: the main file solid, the compared one dashed,
                 # a Monte Carlo curve with its DKW band
-                curves.append((f"{_label(ev.method)} {kmh[s]:g} km/h ({ev.n_point} points)", a["x"][s],
+                curves.append((f"{_label(ev.method)} {kmh[s]:g} km/h ({_count(ev)})", a["x"][s],
                                a["cdf"][s, section], {"color": speed_colour[s],
                                                       "band": a["cdf_band"][s] if ev.method == "mc" else None}))
-                curves.append((f"{_label(other.method)} {kmh[s]:g} km/h ({other.n_point} points), max diff {dtxt}",
+                curves.append((f"{_label(other.method)} {kmh[s]:g} km/h ({_count(other)}), max diff {dtxt}",
                                b["x"][t], b["cdf"][t, o_section],
                                {"color": speed_colour[s], "linestyle": "--",
                                 "band": b["cdf_band"][t] if other.method == "mc" else None}))  # fmt: skip
@@ -679,6 +679,11 @@ def _make_plots(pdir: Path, ev: Evolution, other: Evolution | None, summary: dic
             add("compare", name, None, files,
                 f"{name}: {_label(ev.method)} and {_label(other.method)} CDFs at s = {pos:g} m")
     return out
+
+
+def _count(ev: Evolution) -> str:
+    """``1000 samples`` (Monte Carlo) or ``100 points`` (PDEM, representative points)."""
+    return f"{ev.n_point} {'samples' if ev.method == 'mc' else 'points'}"
 
 
 def _figure_12(pdir: Path, ev: Evolution, others, summary: dict, names, speed_rows, section: int) -> list[dict]:
@@ -693,7 +698,7 @@ def _figure_12(pdir: Path, ev: Evolution, others, summary: dict, names, speed_ro
         panels = []
         for name in names:
             a = ev.indices[name].arrays
-            curves = [(f"{_label(ev.method)} ({ev.n_point} points)", a["x"][s], a["cdf"][s, section],
+            curves = [(f"{_label(ev.method)} ({_count(ev)})", a["x"][s], a["cdf"][s, section],
                        {"color": "black", "band": a["cdf_band"][s] if ev.method == "mc" else None})]
             for i, (o, rows) in enumerate(others):
                 b = o.indices[name].arrays
@@ -702,7 +707,7 @@ def _figure_12(pdir: Path, ev: Evolution, others, summary: dict, names, speed_ro
                 diff = next(r["max_cdf_difference"] for r in summary["comparisons"][i]["results"]
                             if r["index"] == name and r["speed_kmh"] == float(kmh[s]))
                 dtxt = "n/a" if diff is None else f"{diff:.3f}"
-                curves.append((f"{_label(o.method)} ({o.n_point} points, {o.path.name}), max |ΔF| {dtxt}",
+                curves.append((f"{_label(o.method)} ({_count(o)}, {o.path.name}), max |ΔF| {dtxt}",
                                b["x"][t], b["cdf"][t, o_sec],
                                {"color": f"C{i % 10}", "linestyle": "--",
                                 "band": b["cdf_band"][t] if o.method == "mc" else None}))  # fmt: skip
@@ -713,7 +718,7 @@ def _figure_12(pdir: Path, ev: Evolution, others, summary: dict, names, speed_ro
         out.append({"kind": "fig12", "index": "all", "speed_kmh": float(kmh[s]), "png": f"plots/{files[0].name}",
                     "svg": f"plots/{files[1].name}", "csv": f"plots/{files[2].name}",
                     "caption": f"CDF of every index at s = {pos:g} m, {kmh[s]:g} km/h: {_label(ev.method)} "
-                               f"({ev.n_point} points) and {len(others)} compared files (paper Fig. 12)"})
+                               f"({_count(ev)}) and {len(others)} compared files (paper Fig. 12)"})
     return out
 
 
