@@ -589,3 +589,15 @@ def test_a_pdf_map_with_more_sections_than_pixel_columns_shows_block_means():
     few_s, few_p, one = surface_columns(s[:800], p[:800])
     assert one == 1 and np.array_equal(few_s, s[:800])
     assert np.array_equal(few_p, p[:800])
+
+
+def test_compared_files_of_one_name_are_told_apart_by_their_folder(files, tmp_path):
+    # run directories all hold an evolution.h5: the Fig. 12 legend names the folder too
+    for d in ("p64a", "p64b"):
+        (tmp_path / d).mkdir()
+        shutil.copy(files["pdem"], tmp_path / d / "evolution.h5")
+    out = build_report(files["mc"], tmp_path / "rep",
+                       compare=[tmp_path / "p64a" / "evolution.h5", tmp_path / "p64b" / "evolution.h5"])
+    curves = {r["curve"] for r in _read_csv(next((out / "plots").glob("fig12_*.csv")))}
+    assert any("p64a/evolution.h5" in c for c in curves) and any("p64b/evolution.h5" in c for c in curves)
+    assert any(c.startswith("Monte Carlo (400 samples)") for c in curves)

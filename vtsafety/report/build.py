@@ -693,6 +693,10 @@ def _figure_12(pdir: Path, ev: Evolution, others, summary: dict, names, speed_ro
 
     pos = float(ev.pdf_position[section])
     kmh = to_kmh(ev.speed)
+    # each compared file by its name, or by folder and name where names repeat (run directories
+    # all hold an evolution.h5)
+    names_ = [o.path.name for o, _ in others]
+    tags = [n if names_.count(n) == 1 else f"{o.path.parent.name}/{n}" for n, (o, _) in zip(names_, others)]
     out = []
     for j, s in enumerate(speed_rows):
         panels = []
@@ -707,7 +711,7 @@ def _figure_12(pdir: Path, ev: Evolution, others, summary: dict, names, speed_ro
                 diff = next(r["max_cdf_difference"] for r in summary["comparisons"][i]["results"]
                             if r["index"] == name and r["speed_kmh"] == float(kmh[s]))
                 dtxt = "n/a" if diff is None else f"{diff:.3f}"
-                curves.append((f"{_label(o.method)} ({_count(o)}, {o.path.name}), max |ΔF| {dtxt}",
+                curves.append((f"{_label(o.method)} ({_count(o)}, {tags[i]}), max |ΔF| {dtxt}",
                                b["x"][t], b["cdf"][t, o_sec],
                                {"color": f"C{i % 10}", "linestyle": "--",
                                 "band": b["cdf_band"][t] if o.method == "mc" else None}))  # fmt: skip
