@@ -254,17 +254,102 @@ def build_contact_model(
     return cm
 
 
+def _table_key(online: ContactModel, shifts: np.ndarray, rolls: np.ndarray) -> str:
+    """SHA-256 of everything a contact table is computed from: every field of the model that
+    fills it (profiles, pair geometry, elastic constants, search settings) and the grids."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for name, value in zip(online._fields, online):
+        h.update(name.encode())
+        if isinstance(value, np.ndarray):
+            h.update(f"{value.dtype.str}{value.shape}".encode())
+            h.update(np.ascontiguousarray(value).tobytes())
+        else:
+            h.update(repr(value).encode())
+    for grid in (shifts, rolls):
+        h.update(np.ascontiguousarray(grid, dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+def _table_path(key: str):
+    """Where the table of ``key`` is kept: beside the compiled kernels, in the numba cache folder
+    of this version of the sources (``vtsafety._jit``), so that a new version never reads a table
+    an older one computed and old tables go when that version's folder is pruned."""
+    import os
+    from pathlib import Path
+
+    # vtsafety._jit (imported with this module's kernels) has set NUMBA_CACHE_DIR to that folder
+    return Path(os.environ["NUMBA_CACHE_DIR"]) / "contact-tables" / f"{key}.npy"
+
+
+def _stored_table(key: str, shape: tuple[int, ...]) -> np.ndarray | None:
+    """The table of ``key`` from the cache, or None: missing, unreadable, of another shape, or
+    not the bytes whose SHA-256 was stored with it (a damaged file is computed afresh)."""
+    import hashlib
+
+    path = _table_path(key)
+    try:
+        digest = path.with_suffix(".sha256").read_text().strip()
+        table = np.load(path, allow_pickle=False)
+    except (OSError, ValueError):
+        return None
+    if table.shape != shape or table.dtype != np.float64 or not table.flags.c_contiguous:
+        return None
+    if hashlib.sha256(table.tobytes()).hexdigest() != digest:
+        return None
+    return table
+
+
+def _store_table(key: str, table: np.ndarray) -> None:
+    """Keep a computed table for later processes (workers, later runs): written to a temporary
+    file and renamed, so that a reader never sees half a file; a cache that cannot be written
+    (read-only, full) is skipped."""
+    import hashlib
+    import os
+    import tempfile
+
+    path = _table_path(key)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        for suffix, write in ((".npy", lambda fh: np.save(fh, table, allow_pickle=False)),
+                              (".sha256", lambda fh: fh.write(hashlib.sha256(table.tobytes()).hexdigest().encode()))):
+            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}", suffix=suffix)
+            try:
+                umask = os.umask(0)
+                os.umask(umask)
+                os.chmod(tmp, 0o666 & ~umask)  # as readable as the compiled kernels beside it
+                with os.fdopen(fd, "wb") as fh:
+                    write(fh)
+                os.replace(tmp, path.with_suffix(suffix))
+            except BaseException:
+                os.unlink(tmp)
+                raise
+    except OSError:
+        pass
+
+
 def build_table(cm: ContactModel, shift=(-0.03, 0.03, 2.0e-4), roll=(-0.03, 0.03, 2.0e-3)) -> ContactModel:
-    """Precompute the contact table of ``cm`` (online search at zero yaw) and switch to it."""
+    """Precompute the contact table of ``cm`` (online search at zero yaw) and switch to it.
+
+    A table once computed is kept on disk (:func:`_table_path`, keyed by the SHA-256 of all it
+    depends on) and read back by later processes: a worker or a later run starts in
+    milliseconds instead of the ~1 s of the fill, with the same bits.
+    """
     from vtsafety.contact import kernel
 
     shifts = np.arange(shift[0], shift[1] + 0.5 * shift[2], shift[2])
     rolls = np.arange(roll[0], roll[1] + 0.5 * roll[2], roll[2])
-    table = np.empty((2, TABLE_SLOT_FIELDS * MAX_POINTS, shifts.size, rolls.size))
+    shape = (2, TABLE_SLOT_FIELDS * MAX_POINTS, shifts.size, rolls.size)
     # the table is built once: a fine walk (every second profile node) finds a separate valley as
     # soon as it forms (vtsafety.contact.points)
     online = cm._replace(geometry_mode=GEOMETRY_ONLINE, coarse_stride=TABLE_STRIDE)
-    kernel.fill_table(online, shifts, rolls, table)
+    key = _table_key(online, shifts, rolls)
+    table = _stored_table(key, shape)
+    if table is None:
+        table = np.empty(shape)
+        kernel.fill_table(online, shifts, rolls, table)
+        _store_table(key, table)
     return cm._replace(
         geometry_mode=GEOMETRY_TABLE,
         tab_shift0=float(shifts[0]), tab_dshift=float(shift[2]),
