@@ -77,6 +77,22 @@ def _loop_track(tm, st, x_loads, loads, dt, speed, out, n):
     return st.rail_x[1, 0, 0]
 
 
+def _track_cost(params, dt: float, speed: float, steps: int) -> float:
+    """Microseconds per step of the rails (and slab) alone: four wheelset loads of 57 kN per wheel
+    moving over the segment of ``params`` from its static deflection."""
+    from vtsafety.track import build_track, new_track_state, track_static
+
+    tm = build_track(params)
+    st = new_track_state(tm)
+    x_loads = tm.x_start - np.array([0.0, 2.5, 17.5, 20.0])
+    loads = np.zeros((4, 2, 4))
+    loads[:, :, 1] = -57e3
+    track_static(tm, st, x_loads, loads)
+    out = np.zeros((4, 2, 6))
+    _loop_track(tm, st, x_loads.copy(), loads, dt, speed, out, 10)
+    return 1e6 * _time_call(lambda: _loop_track(tm, st, x_loads.copy(), loads, dt, speed, out, steps)) / steps
+
+
 def _irregularity(length: float, seed: int = 1):
     from vtsafety.irregularity.spectra import tbt3352
     from vtsafety.irregularity.synthesis import amplitudes, frequency_grid, mc_phases, random_phase, rail_inputs
@@ -171,7 +187,6 @@ def _scenario(args) -> int:
     from vtsafety.contact.kernel import N_DIAG
     from vtsafety.dynamics import run_sample
     from vtsafety.samples import create_deterministic_set
-    from vtsafety.track import build_track, new_track_state, track_static
 
     data = yaml.safe_load(scenario_to_yaml(load_scenario(args.scenario)))
     data["solver"]["evaluation_length"] = f"{args.length:g} m"
@@ -202,17 +217,8 @@ def _scenario(args) -> int:
     parts["contact (4 wheelsets)"] = 1e6 * _time_call(lambda: _loop_contact(*args_c, n // 4)) / (n // 4)
     tp = study.track_params(scenario)._replace(run_length=scenario.run_length() + 5.0,
                                                vehicle_length=study.vehicle_length(scenario))
-    cost = {}
-    for name, variant in (("rails", tp._replace(slab_model="rigid")), ("rails+slab", tp)):
-        tm = build_track(variant)
-        st = new_track_state(tm)
-        x_loads = tm.x_start - np.array([0.0, 2.5, 17.5, 20.0])
-        loads = np.zeros((4, 2, 4))
-        loads[:, :, 1] = -57e3
-        track_static(tm, st, x_loads, loads)
-        out = np.zeros((4, 2, 6))
-        _loop_track(tm, st, x_loads.copy(), loads, dt, speed, out, 10)
-        cost[name] = 1e6 * _time_call(lambda: _loop_track(tm, st, x_loads.copy(), loads, dt, speed, out, n // 4)) / (n // 4)
+    cost = {name: _track_cost(variant, dt, speed, n // 4)
+            for name, variant in (("rails", tp._replace(slab_model="rigid")), ("rails+slab", tp))}
     parts["rails (both, all modes, fasteners)"] = cost["rails"]
     parts["slab/base (Newmark part)"] = cost["rails+slab"] - cost["rails"]
     full = 1e6 * wall / steps
@@ -255,7 +261,7 @@ def main(argv=None) -> int:
     from vtsafety.contact.model import GEOMETRY_TABLE
     from vtsafety.dynamics import SolverParams, build_model, run_sample
     from vtsafety.dynamics.conical import ConicalContact
-    from vtsafety.track import TrackParams, build_track, new_track_state, track_static
+    from vtsafety.track import TrackParams
     from vtsafety.vehicle import build_vehicle
 
     speed = args.speed_kmh / 3.6
@@ -316,17 +322,8 @@ def main(argv=None) -> int:
     run_len = sp.lead_in + sp.evaluation_length + 5.0
     track_costs = {}
     for tname in ("rails", "rails+slab"):
-        tm = build_track(tracks[tname]._replace(run_length=run_len, vehicle_length=20.0))
-        st = new_track_state(tm)
-        x_loads = tm.x_start - np.array([0.0, 2.5, 17.5, 20.0])
-        loads = np.zeros((4, 2, 4))
-        loads[:, :, 1] = -57e3
-        track_static(tm, st, x_loads, loads)
-        out = np.zeros((4, 2, 6))
-        _loop_track(tm, st, x_loads.copy(), loads, args.dt, speed, out, 10)
-        nt = n // 4
-        t = _time_call(lambda: _loop_track(tm, st, x_loads.copy(), loads, args.dt, speed, out, nt))
-        track_costs[tname] = 1e6 * t / nt
+        track_costs[tname] = _track_cost(tracks[tname]._replace(run_length=run_len, vehicle_length=20.0),
+                                         args.dt, speed, n // 4)
     results["parts_us_per_step"]["rails (both, all modes, fasteners)"] = track_costs["rails"]
     results["parts_us_per_step"]["slab/base (Newmark part)"] = track_costs["rails+slab"] - track_costs["rails"]
     # the rest of a step of the full model: integrator, filters, index channels, output sampling
