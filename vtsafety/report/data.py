@@ -66,12 +66,12 @@ class Surface:
         return self.shape[0]
 
     def __getitem__(self, key) -> np.ndarray:
-        import h5py
+        from vtsafety.io.hdf5 import _open_or_refuse  # the project's locking and checked reads
 
         try:
             if _stamp(self.path) != self._stamp:
                 raise StoreError(f"{self.path}: the evolution file changed while the report read it; run the report again")
-            with h5py.File(self.path, "r") as f:
+            with _open_or_refuse(self.path, "r") as f:
                 return np.asarray(f[self.name][key])
         except (OSError, KeyError, RuntimeError, ValueError) as exc:
             raise StoreError(f"{self.path}: damaged evolution file (/{self.name}: {exc})") from None
