@@ -307,23 +307,22 @@ def _store_table(key: str, table: np.ndarray) -> None:
     (read-only, full) is skipped."""
     import hashlib
     import os
-    import tempfile
+    import threading
 
     path = _table_path(key)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         for suffix, write in ((".npy", lambda fh: np.save(fh, table, allow_pickle=False)),
                               (".sha256", lambda fh: fh.write(hashlib.sha256(table.tobytes()).hexdigest().encode()))):
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}", suffix=suffix)
+            # a name of this process and thread (opened with the umask's permissions, as readable
+            # as the compiled kernels beside it), renamed into place when complete
+            tmp = path.parent / f".{path.stem}.{os.getpid()}.{threading.get_ident()}{suffix}"
             try:
-                umask = os.umask(0)
-                os.umask(umask)
-                os.chmod(tmp, 0o666 & ~umask)  # as readable as the compiled kernels beside it
-                with os.fdopen(fd, "wb") as fh:
+                with open(tmp, "wb") as fh:
                     write(fh)
                 os.replace(tmp, path.with_suffix(suffix))
             except BaseException:
-                os.unlink(tmp)
+                tmp.unlink(missing_ok=True)
                 raise
     except OSError:
         pass
