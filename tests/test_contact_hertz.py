@@ -13,10 +13,15 @@ from vtsafety.contact.hertz import (
     FIT_COEFFS,
     FIT_MAX_REL_ERROR,
     N_HERTZ_OUT,
+    AXIS_X_MAX,
     axis_ratio,
+    axis_ratio_fast,
     fit_correction_factors,
     hertz_exact,
     hertz_fit,
+    hertz_solve,
+    hertz_spline_solve,
+    hertz_tables,
 )
 
 E_STAR = 2.059e11 / (2 * (1 - 0.3**2))
@@ -104,3 +109,45 @@ def test_axis_ratio_limits():
     assert axis_ratio(1.0) == 1.0
     # Greenwood's approximation k ~ (A/B)^(2/3) holds to a few per cent for moderate ratios
     assert axis_ratio(10.0) == pytest.approx(10.0 ** (-2 / 3), rel=0.05)
+
+
+def test_spline_axis_ratio_is_the_secant_solution_to_its_tolerance():
+    """The kernel's Hertz law reads the axis ratio from a spline; it must give the secant's k
+    (and so the same P, a, b) to the secant's own accuracy: its residual is below 1e-13 in
+    ln(B/A), and dk/k = d ln(B/A) / (d ln(B/A) / d ln k) with |d ln(B/A)/d ln k| >= 1.5, so
+    ~1e-13 of k; 1e-12 leaves room for the rounding of the spline and the elliptic integrals
+    (P ~ k-dependent factors of order one per unit dk/k)."""
+    sp = hertz_tables()
+    rng = np.random.default_rng(7)
+    ratios = np.concatenate([np.exp(rng.uniform(0.0, AXIS_X_MAX, 3000)),
+                             1.0 + np.geomspace(1e-13, 1e-2, 40),  # near the circle
+                             np.exp(np.linspace(0.0, AXIS_X_MAX, 1025)),  # at the spline's nodes
+                             [1.0, math.exp(AXIS_X_MAX) * (1 - 1e-12)]])
+    worst = 0.0
+    for ratio in ratios:
+        k_exact = axis_ratio(ratio)
+        worst = max(worst, abs(axis_ratio_fast(ratio, sp) / k_exact - 1.0))
+        fast = hertz_spline_solve(0.6, 0.6 * ratio, 8e-5, E_STAR, sp)
+        ref = hertz_solve(0.6, 0.6 * ratio, 8e-5, E_STAR)
+        for got, want in zip(fast, ref):
+            assert got == pytest.approx(want, rel=1e-12, abs=0.0), ratio
+    assert worst < 1e-12
+    # beyond the spline the secant itself answers, bit for bit
+    for ratio in (1.0e4 * 1.0001, 3.0e4, 1.0e6):
+        assert hertz_spline_solve(0.6, 0.6 * ratio, 8e-5, E_STAR, sp) == hertz_solve(0.6, 0.6 * ratio, 8e-5, E_STAR)
+    # no load, no ellipse; the circle is the closed form
+    assert hertz_spline_solve(0.6, 1.2, -1e-6, E_STAR, sp) == (0.0, 0.0, 0.0)
+    radius, delta = 0.2, 5e-5
+    force, a, b = hertz_spline_solve(0.5 / radius, 0.5 / radius, delta, E_STAR, sp)
+    assert a == b == pytest.approx(math.sqrt(radius * delta), rel=1e-12)
+    assert force == pytest.approx(4 / 3 * E_STAR * math.sqrt(radius) * delta**1.5, rel=1e-12)
+
+
+def test_spline_against_the_independent_solution():
+    """The same check as for hertz_exact, against scipy's elliptic integrals and brentq."""
+    sp = hertz_tables()
+    curv_a = 1.0 / (2 * 0.43)
+    for ratio in RATIOS:
+        got = hertz_spline_solve(curv_a, ratio * curv_a, 1.0e-4, E_STAR, sp)
+        want = _independent(curv_a, ratio * curv_a, 1.0e-4)
+        assert got == pytest.approx(want, rel=1e-9)

@@ -110,6 +110,52 @@ def test_cached_mode_shapes_follow_the_positions():
     assert np.max(np.abs(a - b)) <= 1e-12 * np.abs(b).max()
 
 
+@pytest.mark.parametrize("n_loads", [4, LOAD_SLOTS + 1])
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_a_non_finite_load_is_reported(n_loads, bad):
+    # the acceleration pass checks every modal acceleration for NaN / inf (four lanes of
+    # x * 0.0 on the cached path, one sum on the direct one): one bad wheel load must say so
+    from vtsafety.track.kernels import TRACK_NONFINITE
+
+    tm = build_track(TrackParams(window_length=250.0, window_step=10.0, vehicle_length=20.0))
+    x = tm.x_start - np.linspace(0.0, 20.0, n_loads)
+    for j in (0, n_loads - 1):
+        st = _random_state(tm)
+        loads = _loads(n_loads)
+        track_predict(tm, st, 1e-4, 0.5, 0.5)
+        assert track_update(tm, st, x, loads, 1e-4) == 0
+        loads[j, 1, 1] = bad
+        track_predict(tm, st, 1e-4, 0.5, 0.5)
+        assert track_update(tm, st, x, loads, 1e-4) == TRACK_NONFINITE
+
+
+def test_the_acceleration_pass_is_the_modal_equation():
+    # rail_a after track_update against the modal equations written out in numpy: modal
+    # stiffness and damping, the fasteners' class forces (the step's own fastener coefficients)
+    # and each wheel load's mode shape; rail_a_prev holds the accelerations before the step.
+    # Sums of a few terms of different size: 1e-12 of the largest term (the shipped layout: 408
+    # modes on 255 support classes)
+    tm = build_track(TrackParams(window_length=160.0, window_step=10.0, vehicle_length=20.0, n_rail_modes=408))
+    assert tm.classes_identity == 0
+    st = _random_state(tm, seed=11)
+    x = tm.x_start - OFFSETS
+    loads = _loads(4)
+    before = st.rail_a.copy()
+    assert track_update(tm, st, x, loads, 1e-4) == 0
+    assert np.array_equal(st.rail_a_prev, before)
+    k = np.arange(1, tm.n_modes + 1)
+    for f in range(3):
+        for s in range(2):
+            modal = -tm.rail_omega2[f] * st.rail_x[f, s] - tm.rail_damp[f] * st.rail_v[f, s]
+            cls = tm.mode_class
+            fast = np.where(cls >= 0, tm.mode_sign * st.fastener[f, s, np.maximum(cls, 0)], 0.0)
+            fast = fast / tm.rail_field_mass[f] / tm.spacing
+            wheel = sum(2.0 / tm.length * loads[j, s, f] / tm.rail_field_mass[f]
+                        * np.sin(k * math.pi * x[j] / tm.length) for j in range(4))
+            terms = np.abs(np.stack([modal, fast, wheel])).max()
+            assert np.max(np.abs(st.rail_a[f, s] - (modal + fast + wheel))) <= 1e-12 * terms
+
+
 def test_identity_classes_copy_equals_the_general_projection():
     # default mode count: every mode is its own support class, sign +1; the copy path must give
     # exactly the general projection (0 + 1 x = x), hence bit-identical steps

@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from vtsafety._jit import njit
 
@@ -134,6 +135,74 @@ def hertz_solve(curv_a, curv_b, approach, e_star):
     K, kme = agm_elliptic(e2)
     a = math.sqrt(approach * kme / (curv_a * K))  # a^2 = delta (K - E) / (A K e^2)
     force = 2.0 / 3.0 * math.pi * a * approach * e_star / K  # P = 2/3 pi a b p0, p0 = delta E*/(b K)
+    return force, a, k * a
+
+
+#: the axis ratio as a spline (:func:`axis_ratio_spline`): ln k over x = ln(B/A) in [0, AXIS_X_MAX]
+AXIS_X_MAX = math.log(1.0e4)
+#: uniform intervals of that spline: with 1024 its error is the secant's own (2.6e-13 of k
+#: against :func:`axis_ratio` at 2 10^4 random ratios in [1, 1e4]; 2048 intervals: the same,
+#: 512: 3.1e-12), and its 1024 x 4 coefficients (32 KiB) stay in cache beside the step's arrays
+AXIS_INTERVALS = 1024
+#: first row of the spline in :func:`hertz_tables` (rows 0-2: FIT_COEFFS)
+AXIS_ROW0 = 3
+
+
+def axis_ratio_spline(n: int = AXIS_INTERVALS, x_max: float = AXIS_X_MAX) -> np.ndarray:
+    """Coefficients float64[n, 4] of the not-a-knot cubic spline of ln k(x), x = ln(B/A), through
+    :func:`axis_ratio` at the n + 1 nodes x_i = i x_max / n; row i holds (c3, c2, c1, c0) of
+    c3 h^3 + c2 h^2 + c1 h + c0 with h = x - x_i (scipy's ``CubicSpline.c``, transposed)."""
+    x = np.linspace(0.0, x_max, n + 1)
+    lnk = np.array([math.log(axis_ratio(math.exp(v))) for v in x])
+    lnk[0] = 0.0  # the circle: axis_ratio returns 1 within 1e-14 of B/A = 1
+    return np.ascontiguousarray(CubicSpline(x, lnk).c.T)
+
+
+def hertz_tables() -> np.ndarray:
+    """The normal laws' tables in one array float64[AXIS_ROW0 + AXIS_INTERVALS, 9]: rows 0-2
+    ``FIT_COEFFS`` (:func:`hertz_fit_solve`), then the axis-ratio spline (:func:`axis_ratio_spline`)
+    in columns 0-3 (:func:`hertz_spline_solve`).  One array, not two: every further array of the
+    contact model is passed on each of the contact's calls that are not inlined (a paper
+    sample's contact took 11.3 instead of 8.7 us per step with the spline as a field of its own)."""
+    tables = np.zeros((AXIS_ROW0 + AXIS_INTERVALS, 9))
+    tables[:AXIS_ROW0] = FIT_COEFFS
+    tables[AXIS_ROW0:, :4] = axis_ratio_spline()
+    return tables
+
+
+@njit(refcount=False)
+def axis_ratio_fast(ratio, tables):
+    """:func:`axis_ratio` from the spline in ``tables`` (:func:`hertz_tables`), the secant
+    iteration only beyond B/A = e^AXIS_X_MAX = 1e4: the same k to 3e-13 (the iteration's own
+    tolerance; tests).  With the elliptic integrals of :func:`hertz_spline_solve` it takes 61 ns
+    against 319 ns for :func:`hertz_solve`, whose secant runs some ten evaluations of the
+    elliptic integrals, each with a logarithm and an exponential."""
+    if ratio <= 1.0 + 1e-14:
+        return 1.0
+    x = math.log(ratio)
+    n = tables.shape[0] - AXIS_ROW0
+    dx = AXIS_X_MAX / n
+    t = x / dx
+    if not t < n:
+        return axis_ratio(ratio)
+    i = int(t)
+    h = x - i * dx
+    c = AXIS_ROW0 + i
+    return math.exp(((tables[c, 0] * h + tables[c, 1]) * h + tables[c, 2]) * h + tables[c, 3])
+
+
+@njit(refcount=False)
+def hertz_spline_solve(curv_a, curv_b, approach, e_star, tables):
+    """:func:`hertz_solve` with the axis ratio from the spline in ``tables`` (:func:`axis_ratio_fast`);
+    K and K - E are evaluated exactly for that ratio.  The contact kernel's elliptic-integral
+    Hertz law: (P, a, b) within 1e-12 (relative) of :func:`hertz_solve` (tests)."""
+    if approach <= 0.0 or curv_a <= 0.0:
+        return 0.0, 0.0, 0.0
+    k = axis_ratio_fast(curv_b / curv_a, tables)
+    e2 = 1.0 - k * k
+    K, kme = agm_elliptic(e2)
+    a = math.sqrt(approach * kme / (curv_a * K))
+    force = 2.0 / 3.0 * math.pi * a * approach * e_star / K
     return force, a, k * a
 
 

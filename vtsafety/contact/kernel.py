@@ -36,7 +36,7 @@ from vtsafety.contact.geometry import (CONTACT_LIFT, CONTACT_OK, CONTACT_RANGE, 
                                        N_SEARCH, NO_RAIL_GAP, S_GAP, S_PX, S_PY, S_PZ, S_STATUS, S_UR, S_UW,
                                        TABLE_REFINE_STEP, TABLE_SLOT_FIELDS, _hermite, _lin, _locate, _search, _table,
                                        search_wheel)
-from vtsafety.contact.hertz import NORMAL_HERTZ, hertz_fit_solve, hertz_solve
+from vtsafety.contact.hertz import NORMAL_HERTZ, hertz_fit_solve, hertz_spline_solve
 from vtsafety.contact.points import _NO_RIDGE, _NONE, approach_weight, fill_table, online_points, separate, table_points
 
 V_CREEP_MIN = 1.0e-3  # below this forward speed creep forces are set to zero [m/s]
@@ -130,9 +130,9 @@ def _point(cm, side, ws, rail_row, speed, gap, uw, ur, px, py, pz, weight, o, ou
     else:
         ca, cb, long_x = curv_y, curv_x, False
     if cm.normal_model == NORMAL_HERTZ:
-        normal, ha, hb = hertz_solve(ca, cb, approach, cm.e_star)
+        normal, ha, hb = hertz_spline_solve(ca, cb, approach, cm.e_star, cm.hertz_tables)
     else:
-        normal, ha, hb = hertz_fit_solve(ca, cb, approach, cm.e_star, cm.hertz_coeffs)
+        normal, ha, hb = hertz_fit_solve(ca, cb, approach, cm.e_star, cm.hertz_tables)
     if long_x:
         sa, sb = ha, hb
     else:

@@ -19,6 +19,7 @@ just touches both rails; the wheelset state z is measured from it.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -107,7 +108,8 @@ class ContactModel(NamedTuple):
     ridge to slot 0, NaN where a slot is empty; vtsafety.contact.points.fill_table) on the grid
     ``tab_shift0 + i tab_dshift``, ``tab_roll0 + j tab_droll``; a [2, 12, 1, 1] dummy when not
     built.  ``multi_point``: 1 when
-    every separate point carries load, 0 for the deepest only.
+    every separate point carries load, 0 for the deepest only.  ``hertz_tables``: the normal laws'
+    tables (hertz.hertz_tables, computed once per process, copied into each model).
     """
 
     wheel_u0: float
@@ -135,7 +137,7 @@ class ContactModel(NamedTuple):
     geometry_mode: int
     multi_point: int
     coarse_stride: int
-    hertz_coeffs: np.ndarray
+    hertz_tables: np.ndarray
     kalker_x0: float
     kalker_dx: float
     kalker_values: np.ndarray
@@ -181,6 +183,11 @@ def half_distance(params: ContactParams) -> float:
     if params.back_to_back > 0.0:
         return 0.5 * params.back_to_back - params.flange_back_position
     return params.contact_half_distance
+
+
+@functools.cache
+def _hertz_tables() -> np.ndarray:
+    return hertz.hertz_tables()
 
 
 def build_contact_model(
@@ -238,7 +245,7 @@ def build_contact_model(
         float(params.friction), float(e_star), float(g_mod), float(nu),
         int(params.normal_model), int(params.creep_model), GEOMETRY_ONLINE, int(bool(params.multi_point)),
         int(coarse_stride),
-        np.ascontiguousarray(hertz.FIT_COEFFS), kx0, kdx, kval,
+        _hertz_tables().copy(), kx0, kdx, kval,
         0.0, 1.0, 0.0, 1.0, dummy,
     )
     from vtsafety.contact import kernel

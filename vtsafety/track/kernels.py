@@ -293,22 +293,26 @@ def _support_projection(track, st):
                     ux[f, s, r] = xr[f, s, r]
                     uv[f, s, r] = vr[f, s, r]
         return
-    for f in range(3):
-        for s in range(2):
-            for r in range(track.n_classes):
-                ux[f, s, r] = 0.0
-                uv[f, s, r] = 0.0
     mode_class = track.mode_class
     mode_sign = track.mode_sign
-    for k in range(track.n_modes):
-        r = mode_class[k]
-        if r < 0:
-            continue
-        sg = mode_sign[k]
-        for f in range(3):
-            for s in range(2):
-                ux[f, s, r] += sg * xr[f, s, k]
-                uv[f, s, r] += sg * vr[f, s, k]
+    # field by field, each class summing its modes in mode order (one contiguous row at a time:
+    # 1.9 -> 0.9 us per step on the shipped model against six rows touched per mode)
+    for f in range(3):
+        for s in range(2):
+            uxr = ux[f, s]
+            uvr = uv[f, s]
+            xrr = xr[f, s]
+            vrr = vr[f, s]
+            for r in range(track.n_classes):
+                uxr[r] = 0.0
+                uvr[r] = 0.0
+            for k in range(track.n_modes):
+                r = mode_class[k]
+                if r < 0:
+                    continue
+                sg = mode_sign[k]
+                uxr[r] += sg * xrr[k]
+                uvr[r] += sg * vrr[k]
 
 
 @njit(refcount=False)
@@ -370,33 +374,92 @@ def _rail_modal_part(track, st):
 
 
 @njit(refcount=False)
-def _add_load(ra, sn, g, nm):
-    """ra[k] += g sn[k] for k < nm (one field of one rail, one wheel load)."""
-    for k in range(nm):
-        ra[k] += g * sn[k]
+def _load_terms(track, st, n, gains):
+    """rail_a[f, s, k] += g_j sn_jk for the loads j < n in order (gains[j, f, s]: load j's factor;
+    sn_j: its cached mode shapes), four loads per pass over the modes: the same sums as one pass
+    per load, a quarter of the passes."""
+    nm = track.n_modes
+    ra = st.rail_a
+    sn = st.load_sin
+    for f in range(3):
+        for s in range(2):
+            row = ra[f, s]
+            j0 = 0
+            while j0 + 4 <= n:
+                g0 = gains[j0, f, s]
+                g1 = gains[j0 + 1, f, s]
+                g2 = gains[j0 + 2, f, s]
+                g3 = gains[j0 + 3, f, s]
+                s0 = sn[j0]
+                s1 = sn[j0 + 1]
+                s2 = sn[j0 + 2]
+                s3 = sn[j0 + 3]
+                for k in range(nm):
+                    row[k] = (((row[k] + g0 * s0[k]) + g1 * s1[k]) + g2 * s2[k]) + g3 * s3[k]
+                j0 += 4
+            for j in range(j0, n):
+                g = gains[j, f, s]
+                sj = sn[j]
+                for k in range(nm):
+                    row[k] += g * sj[k]
 
 
 @njit(refcount=False)
-def _rail_accelerations(track, st, x_loads, loads):
-    """A_{n+1} of every rail mode from modal stiffness, fasteners and wheel loads (eqs. 25-27)."""
+def _all_finite(a):
+    """True when every entry of ``a`` (float64[3, 2, n]) is finite: x * 0.0 is 0.0 for every
+    finite x and NaN otherwise, summed in four independent lanes (a plain sum is one chain of
+    dependent additions, the compiler may not reorder it)."""
+    t0 = t1 = t2 = t3 = 0.0
+    n = a.shape[2]
+    for f in range(3):
+        for s in range(2):
+            row = a[f, s]
+            k = 0
+            while k + 4 <= n:
+                t0 += row[k] * 0.0
+                t1 += row[k + 1] * 0.0
+                t2 += row[k + 2] * 0.0
+                t3 += row[k + 3] * 0.0
+                k += 4
+            for kk in range(k, n):
+                t0 += row[kk] * 0.0
+    return math.isfinite((t0 + t1) + (t2 + t3))
+
+
+@njit(refcount=False)
+def _rail_accelerations(track, st, x_loads, loads, shift_prev):
+    """A_{n+1} of every rail mode from modal stiffness, fasteners and wheel loads (eqs. 25-27);
+    with ``shift_prev`` A_n moves to rail_a_prev first.  Returns (status, finite): finite is
+    False when an acceleration is not finite."""
     status = TRACK_OK
     nm = track.n_modes
     ra = st.rail_a
+    if shift_prev:
+        rap = st.rail_a_prev
+        for f in range(3):
+            for s in range(2):
+                for k in range(nm):
+                    rap[f, s, k] = ra[f, s, k]
     _rail_modal_part(track, st)
-    cached = _load_sines(track, st, x_loads)
+    n = x_loads.shape[0]
     scale = 2.0 / track.length
-    load_sin = st.load_sin
     field_mass = track.rail_field_mass
-    for j in range(x_loads.shape[0]):
+    if _load_sines(track, st, x_loads):
+        gains = st.load_gain
+        for j in range(n):
+            xj = x_loads[j]
+            inside = xj > 0.0 and xj < track.length
+            if not inside:  # ignored (a zero factor)
+                status = TRACK_LOAD_OUTSIDE
+            for f in range(3):
+                for s in range(2):
+                    gains[j, f, s] = scale * loads[j, s, f] / field_mass[f] if inside else 0.0
+        _load_terms(track, st, n, gains)
+        return status, _all_finite(ra)
+    for j in range(n):
         xj = x_loads[j]
         if not (xj > 0.0 and xj < track.length):
             status = TRACK_LOAD_OUTSIDE
-            continue
-        if cached:
-            sn = load_sin[j]
-            for f in range(3):
-                for s in range(2):
-                    _add_load(ra[f, s], sn, scale * loads[j, s, f] / field_mass[f], nm)
             continue
         g00 = scale * loads[j, 0, 0] / track.rail_field_mass[0]
         g01 = scale * loads[j, 1, 0] / track.rail_field_mass[0]
@@ -417,7 +480,7 @@ def _rail_accelerations(track, st, x_loads, loads):
             ra[2, 0, k] += g20 * sk
             ra[2, 1, k] += g21 * sk
             sk, ck = sk * c1 + ck * s1, ck * c1 - sk * s1
-    return status
+    return status, _all_finite(ra)
 
 
 @njit(refcount=False)
@@ -447,24 +510,11 @@ def track_update(track, st, x_loads, loads, dt):
         TRACK_OK; TRACK_LOAD_OUTSIDE when a load lies outside the segment (that load is
         ignored); TRACK_NONFINITE when the new accelerations are not finite.
     """
-    ra, rap = st.rail_a, st.rail_a_prev
-    for f in range(3):
-        for s in range(2):
-            for k in range(track.n_modes):
-                rap[f, s, k] = ra[f, s, k]
     _support_projection(track, st)
     foundation_step(track, st, dt)
     _fastener_forces(track, st)
-    status = _rail_accelerations(track, st, x_loads, loads)
-    # one finiteness test for all modal accelerations: x * 0.0 is 0.0 for every finite x and NaN
-    # for an infinite or NaN one, so the sum is NaN exactly when some entry is not finite (a
-    # branch-free loop the compiler vectorises; np.isfinite per entry would branch every time)
-    total = 0.0
-    for f in range(3):
-        for s in range(2):
-            for k in range(track.n_modes):
-                total += ra[f, s, k] * 0.0
-    if not math.isfinite(total):
+    status, finite = _rail_accelerations(track, st, x_loads, loads, True)
+    if not finite:
         return TRACK_NONFINITE
     return status
 
@@ -477,7 +527,7 @@ def track_start(track, st, x_loads, loads):
     _support_projection(track, st)
     foundation_start(track, st)
     _fastener_forces(track, st)
-    status = _rail_accelerations(track, st, x_loads, loads)
+    status, _ = _rail_accelerations(track, st, x_loads, loads, False)
     for f in range(3):
         for s in range(2):
             for k in range(track.n_modes):
