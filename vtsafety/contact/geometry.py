@@ -325,8 +325,10 @@ def table_ridge(cm, side, slot, u0, uk, y, z, phi, psi, rail_y, rail_z, rail_phi
     (1/2) |g''| du^2 (a lower bound of the ridge)."""
     s, i, j, fx, fy, _ = _cell(cm, side, y, z, phi, rail_y, rail_z, rail_phi)
     u00, u10, u01, u11 = _corners(cm.table, s, TABLE_SLOT_FIELDS * slot + 3, i, j)
+    # refine False, passed as an expression of the slot: a constant argument is typed as a literal
+    # and compiles a reader of its own (see kernel.wheelset_contact)
     return ridge_from_corners(cm, side, u00, u10, u01, u11, fx, fy, u0, uk, y, z, phi, psi, rail_y, rail_z,
-                              rail_phi, False)
+                              rail_phi, slot < 0)
 
 
 @njit(refcount=False)

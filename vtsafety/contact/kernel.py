@@ -319,13 +319,15 @@ def wheelset_contact(cm, ws, rail, speed, out_ws, out_rail, out_diag):
     """
     for k in range(6):
         out_ws[k] = 0.0
-    st_l = _one_wheel(cm, 1, ws, rail[0], speed, out_ws, out_rail[0], out_diag[0])
-    st_r = _one_wheel(cm, -1, ws, rail[1], speed, out_ws, out_rail[1], out_diag[1])
-    if st_l == CONTACT_RANGE or st_r == CONTACT_RANGE:
-        return CONTACT_RANGE
-    if st_l == CONTACT_LIFT or st_r == CONTACT_LIFT:
-        return CONTACT_LIFT
-    return CONTACT_OK
+    # the wheels in a loop, their side a value computed at run time: numba types a constant
+    # argument as a literal and compiles the whole contact once per side for _one_wheel(cm, 1, ...)
+    # and _one_wheel(cm, -1, ...) (twice the compile time of the step kernel)
+    status = CONTACT_OK
+    for w in range(2):
+        st = _one_wheel(cm, 1 - 2 * w, ws, rail[w], speed, out_ws, out_rail[w], out_diag[w])
+        if st == CONTACT_RANGE or (st == CONTACT_LIFT and status == CONTACT_OK):
+            status = st
+    return status
 
 
 __all__ = [  # the geometry's names are re-exported: the contact's kernels import from here

@@ -357,7 +357,7 @@ def matched_cell_points(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi):
         q = ridge_from_corners(cm, side, _ridge_candidate(tab, s, i, j, 0, lo, hi),
                                _ridge_candidate(tab, s, i, j, 1, lo, hi), _ridge_candidate(tab, s, i, j, 2, lo, hi),
                                _ridge_candidate(tab, s, i, j, 3, lo, hi), fx, fy, t0[1], t[1], y, z, phi, psi,
-                               rail_y, rail_z, rail_phi, True)
+                               rail_y, rail_z, rail_phi, slot > 0)  # refine True, not as a literal (table_ridge)
         if slot == 1:
             q1 = q
         else:

@@ -14,12 +14,20 @@ from vtsafety.contact.kernel import CONTACT_LIFT, CONTACT_OK, CONTACT_RANGE, _lo
 
 @njit
 def _gaps(cm, y, z, phi, rail):
-    tl = _locate(cm, 1, y, z, phi, 0.0, rail[0, 0], rail[0, 1], rail[0, 2])
-    tr = _locate(cm, -1, y, z, phi, 0.0, rail[1, 0], rail[1, 1], rail[1, 2])
+    # the side as a value computed at run time, not a constant: one compiled search for both
+    # wheels, as in the contact kernel (kernel.wheelset_contact)
+    gl = 0.0
+    gr = 0.0
     status = CONTACT_OK
-    if tl[6] == CONTACT_RANGE or tr[6] == CONTACT_RANGE:
-        status = CONTACT_RANGE
-    return tl[0], tr[0], status
+    for w in range(2):
+        t = _locate(cm, 1 - 2 * w, y, z, phi, 0.0, rail[w, 0], rail[w, 1], rail[w, 2])
+        if w == 0:
+            gl = t[0]
+        else:
+            gr = t[0]
+        if t[6] == CONTACT_RANGE:
+            status = CONTACT_RANGE
+    return gl, gr, status
 
 
 @njit

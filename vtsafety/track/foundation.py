@@ -123,6 +123,9 @@ def _slab_newmark(track, st, dt):
     fastener's dependence on the slab itself treated implicitly."""
     if st.newmark_dt[0] != dt:
         _newmark_cache(track, st, dt)
+    # the field as a constant: numba types it as a literal and compiles the loop once per field,
+    # with the field's indices folded in (a loop over the fields compiles it once, 1 s less from
+    # an empty cache, but the step costs 1.2 us more: 2.3 -> 3.5 us for slab and base)
     _slab_newmark_field(track, st, dt, 0)
     _slab_newmark_field(track, st, dt, 1)
     _slab_newmark_field(track, st, dt, 2)

@@ -427,19 +427,12 @@ def _all_finite(a):
 
 
 @njit(refcount=False)
-def _rail_accelerations(track, st, x_loads, loads, shift_prev):
-    """A_{n+1} of every rail mode from modal stiffness, fasteners and wheel loads (eqs. 25-27);
-    with ``shift_prev`` A_n moves to rail_a_prev first.  Returns (status, finite): finite is
-    False when an acceleration is not finite."""
+def _rail_accelerations(track, st, x_loads, loads):
+    """A_{n+1} of every rail mode from modal stiffness, fasteners and wheel loads (eqs. 25-27).
+    Returns (status, finite): finite is False when an acceleration is not finite."""
     status = TRACK_OK
     nm = track.n_modes
     ra = st.rail_a
-    if shift_prev:
-        rap = st.rail_a_prev
-        for f in range(3):
-            for s in range(2):
-                for k in range(nm):
-                    rap[f, s, k] = ra[f, s, k]
     _rail_modal_part(track, st)
     n = x_loads.shape[0]
     scale = 2.0 / track.length
@@ -510,10 +503,15 @@ def track_update(track, st, x_loads, loads, dt):
         TRACK_OK; TRACK_LOAD_OUTSIDE when a load lies outside the segment (that load is
         ignored); TRACK_NONFINITE when the new accelerations are not finite.
     """
+    ra, rap = st.rail_a, st.rail_a_prev
+    for f in range(3):
+        for s in range(2):
+            for k in range(track.n_modes):
+                rap[f, s, k] = ra[f, s, k]
     _support_projection(track, st)
     foundation_step(track, st, dt)
     _fastener_forces(track, st)
-    status, finite = _rail_accelerations(track, st, x_loads, loads, True)
+    status, finite = _rail_accelerations(track, st, x_loads, loads)
     if not finite:
         return TRACK_NONFINITE
     return status
@@ -527,7 +525,7 @@ def track_start(track, st, x_loads, loads):
     _support_projection(track, st)
     foundation_start(track, st)
     _fastener_forces(track, st)
-    status, _ = _rail_accelerations(track, st, x_loads, loads, False)
+    status, _ = _rail_accelerations(track, st, x_loads, loads)
     for f in range(3):
         for s in range(2):
             for k in range(track.n_modes):
