@@ -22,11 +22,12 @@ from vtsafety.track import (
     rail_at,
     rails_at,
     track_predict,
+    track_start,
     track_static,
     track_update,
 )
 from vtsafety.track.kernels import _mode_sines
-from vtsafety.track.model import LOAD_SLOTS, window_shift_matrix
+from vtsafety.track.model import CLASSES_FOLDED, CLASSES_GENERAL, CLASSES_IDENTITY, LOAD_SLOTS, window_shift_matrix
 
 OFFSETS = np.array([0.0, 2.5, 17.5, 20.0])
 
@@ -136,7 +137,7 @@ def test_the_acceleration_pass_is_the_modal_equation():
     # Sums of a few terms of different size: 1e-12 of the largest term (the shipped layout: 408
     # modes on 255 support classes)
     tm = build_track(TrackParams(window_length=160.0, window_step=10.0, vehicle_length=20.0, n_rail_modes=408))
-    assert tm.classes_identity == 0
+    assert tm.class_layout == CLASSES_FOLDED
     st = _random_state(tm, seed=11)
     x = tm.x_start - OFFSETS
     loads = _loads(4)
@@ -160,8 +161,8 @@ def test_identity_classes_copy_equals_the_general_projection():
     # default mode count: every mode is its own support class, sign +1; the copy path must give
     # exactly the general projection (0 + 1 x = x), hence bit-identical steps
     tm = build_track(TrackParams(run_length=60.0, vehicle_length=20.0))
-    assert tm.classes_identity == 1
-    general = tm._replace(classes_identity=0)
+    assert tm.class_layout == CLASSES_IDENTITY
+    general = tm._replace(class_layout=CLASSES_GENERAL)
     x = tm.x_start - OFFSETS
     states = []
     for model in (tm, general):
@@ -175,7 +176,34 @@ def test_identity_classes_copy_equals_the_general_projection():
         assert np.array_equal(getattr(states[0], name), getattr(states[1], name)), name
     # one mode per support aliases nothing either, but more modes than supports do
     assert build_track(TrackParams(run_length=60.0, vehicle_length=20.0,
-                                   n_rail_modes=tm.n_supports + 5)).classes_identity == 0
+                                   n_rail_modes=tm.n_supports + 5)).class_layout != CLASSES_IDENTITY
+
+
+@pytest.mark.parametrize("extra", [1, 60, "2N+1"])
+def test_folded_classes_equal_the_general_projection(extra):
+    # more modes than supports, up to 2 N + 1: the modes above N fold back onto the classes
+    # (the converged default's 408 modes on 255 supports); the folded loops must give exactly
+    # the general projection and modal part (the same operations in the same order), hence
+    # bit-identical steps; beyond 2 N + 1 the modes alias more than twice: the general path
+    base = build_track(TrackParams(run_length=60.0, vehicle_length=20.0))
+    n_sup = base.n_supports
+    n_modes = 2 * n_sup + 1 if extra == "2N+1" else n_sup + extra
+    tm = build_track(TrackParams(run_length=60.0, vehicle_length=20.0, n_rail_modes=n_modes))
+    assert tm.class_layout == CLASSES_FOLDED
+    general = tm._replace(class_layout=CLASSES_GENERAL)
+    x = tm.x_start - OFFSETS
+    states = []
+    for model in (tm, general):
+        st = _random_state(model, seed=7)
+        assert track_start(model, st, x, _loads(4)) == 0
+        for n in range(20):
+            track_predict(model, st, 1e-5, 0.5, 0.5)
+            assert track_update(model, st, x + 0.001 * n, _loads(4) * (1 + 0.01 * n), 1e-5) == 0
+        states.append(st)
+    for name in ("rail_x", "rail_v", "rail_a", "support_x", "support_v", "slab_u", "fastener"):
+        assert np.array_equal(getattr(states[0], name), getattr(states[1], name)), name
+    assert build_track(TrackParams(run_length=60.0, vehicle_length=20.0,
+                                   n_rail_modes=2 * n_sup + 2)).class_layout == CLASSES_GENERAL
 
 
 def test_window_shift_matrix_equals_sample_shift_project():

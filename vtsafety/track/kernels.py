@@ -15,6 +15,7 @@ import numpy as np
 from vtsafety._jit import njit
 from vtsafety.integrators import zhai_coefficients, zhai_displacement, zhai_velocity
 from vtsafety.track.foundation import FOUNDATION_CRTS2, foundation_start, foundation_step, slab_at
+from vtsafety.track.model import CLASSES_FOLDED, CLASSES_IDENTITY
 
 TRACK_OK = 0
 TRACK_LOAD_OUTSIDE = 1  # a wheel load lies outside the modelled segment (0, L)
@@ -285,13 +286,30 @@ def _support_projection(track, st):
     """Rail displacement / velocity at the supports as DST coefficients (support_x, support_v)."""
     ux, uv = st.support_x, st.support_v
     xr, vr = st.rail_x, st.rail_v
-    if track.classes_identity:
+    if track.class_layout == CLASSES_IDENTITY:
         # every mode is its own class with sign +1: the projection is a copy (0 + 1 x = x)
         for f in range(3):
             for s in range(2):
                 for r in range(track.n_classes):
                     ux[f, s, r] = xr[f, s, r]
                     uv[f, s, r] = vr[f, s, r]
+        return
+    if track.class_layout == CLASSES_FOLDED:
+        # the general sums written out for the folded layout (the same operations in the same
+        # order: 0 + 1 x_r, then + (-1) x_(2N - r)), in contiguous loops: 1.8 -> 0.4 us per step
+        n = track.n_classes
+        for f in range(3):
+            for s in range(2):
+                uxr = ux[f, s]
+                uvr = uv[f, s]
+                xrr = xr[f, s]
+                vrr = vr[f, s]
+                for r in range(n):
+                    uxr[r] = 0.0 + xrr[r]
+                    uvr[r] = 0.0 + vrr[r]
+                for k in range(n + 1, track.n_modes):
+                    uxr[2 * n - k] += -xrr[k]
+                    uvr[2 * n - k] += -vrr[k]
         return
     mode_class = track.mode_class
     mode_sign = track.mode_sign
@@ -360,7 +378,7 @@ def _rail_modal_part(track, st):
     for f in range(3):
         coef = 1.0 / track.rail_field_mass[f] / a
         for s in range(2):
-            if track.classes_identity:
+            if track.class_layout == CLASSES_IDENTITY:
                 for k in range(nm):
                     acc = -w2[f, k] * xr[f, s, k] - damp[f, k] * vr[f, s, k]
                     ra[f, s, k] = acc + fa[f, s, k] * coef

@@ -84,9 +84,13 @@ class TrackModel(NamedTuple):
         q_new[k] = sum_k' window_shift[k', k] q[k'] (see :func:`window_shift_matrix`); shape
         (0, 0) for a fixed segment.  Its leading n x n block is the transfer of the first n modes
         (the slab and supporting layer).
-    classes_identity : int
-        1 when every rail mode is its own support class with sign +1 (n_modes <= N, the
-        default of half the supports): the support projection is then a copy.
+    class_layout : int
+        How the rail modes fall onto the support classes, for the step's projections:
+        ``CLASSES_IDENTITY`` when every mode is its own class with sign +1 (n_modes <= N): the
+        support projection is a copy; ``CLASSES_FOLDED`` when modes 0 .. N - 1 are classes
+        0 .. N - 1 with sign +1, mode N (a node at every support) none and the modes above fold
+        back, mode k onto class 2 N - k with sign -1 (N < n_modes <= 2 N + 1, such as the
+        converged default's 408 modes on 255 supports); ``CLASSES_GENERAL`` otherwise.
     slab_c_t : float64[3, 2, 2, n_slab_modes]
         slab_c with the mode index last (contiguous per matrix entry, for the step loop).
     """
@@ -118,7 +122,7 @@ class TrackModel(NamedTuple):
     slab_c: np.ndarray
     window_bays: int
     window_shift: np.ndarray
-    classes_identity: int
+    class_layout: int
     slab_c_t: np.ndarray
 
 
@@ -184,6 +188,28 @@ class TrackState(NamedTuple):
 
 LOAD_SLOTS = 8
 """Wheel positions per step whose mode shapes are cached (more loads are computed directly)."""
+
+#: TrackModel.class_layout: modes and support classes in no pattern the step exploits
+CLASSES_GENERAL = 0
+#: every mode its own class, sign +1
+CLASSES_IDENTITY = 1
+#: modes 0 .. N - 1 on classes 0 .. N - 1 (+1), mode N on none, mode k > N on class 2 N - k (-1)
+CLASSES_FOLDED = 2
+
+
+def class_layout(cls: np.ndarray, sign: np.ndarray, n_classes: int) -> int:
+    """The ``CLASSES_*`` pattern of the mode-to-class map ``cls`` (-1: none) with signs ``sign``."""
+    n_modes = cls.shape[0]
+    k = np.arange(n_modes)
+    if n_modes <= n_classes and np.array_equal(cls, k) and bool(np.all(sign == 1.0)):
+        return CLASSES_IDENTITY
+    n = n_classes
+    if n < n_modes <= 2 * n + 1:
+        low, high = slice(0, n), slice(n + 1, n_modes)
+        if (np.array_equal(cls[low], k[low]) and bool(np.all(sign[low] == 1.0)) and cls[n] == -1
+                and np.array_equal(cls[high], 2 * n - k[high]) and bool(np.all(sign[high] == -1.0))):
+            return CLASSES_FOLDED
+    return CLASSES_GENERAL
 
 
 def _check(params: TrackParams) -> None:
@@ -300,8 +326,7 @@ def build_track(params: TrackParams = TrackParams()) -> TrackModel:
         shift_t = window_shift_matrix(n_modes, n_bays, points, window_bays)
     else:
         shift_t = np.zeros((0, 0))
-    identity = int(n_modes <= n_sup and np.array_equal(cls, np.arange(n_modes))
-                   and bool(np.all(sign == 1.0)))
+    layout = class_layout(cls, sign, n_sup)
 
     # Slab (layer 0) and supporting layer (layer 1), per unit length.
     ks = np.arange(1, n_slab + 1) * math.pi / length
@@ -393,7 +418,7 @@ def build_track(params: TrackParams = TrackParams()) -> TrackModel:
         slab_c=slab_c[:, : (n_slab if has_slab else 0)].copy(),
         window_bays=int(window_bays),
         window_shift=shift_t,
-        classes_identity=identity,
+        class_layout=layout,
         slab_c_t=np.ascontiguousarray(
             slab_c[:, : (n_slab if has_slab else 0)].transpose(0, 2, 3, 1)),
     )
