@@ -67,6 +67,24 @@ def test_mode_sines_match_numpy(window):
         assert float(np.max(np.abs(sn - ref))) < 2.0 * np.finfo(float).eps * tm.n_modes
 
 
+@pytest.mark.parametrize("n_loads", [1, 4, 5, LOAD_SLOTS])
+def test_cached_mode_shapes_are_those_of_one_load(n_loads):
+    # the cache computes the loads side by side (four lanes); each load's shapes must be those
+    # of _mode_sines for its position alone, bit for bit, in both layouts
+    from vtsafety.track.kernels import _load_sines
+
+    tm = build_track(TrackParams(window_length=160.0, window_step=10.0, vehicle_length=20.0, n_rail_modes=408))
+    st = new_track_state(tm)
+    x = tm.x_start - np.linspace(0.0, 20.0, n_loads) - 0.0123
+    assert _load_sines(tm, st, x)
+    sn = np.zeros(tm.n_modes)
+    cs = np.zeros(tm.n_modes)
+    for j in range(n_loads):
+        _mode_sines(tm, x[j], sn, cs)
+        assert np.array_equal(st.load_sin[j], sn)
+        assert np.array_equal(st.load_sin_t[:, j], sn)
+
+
 @pytest.mark.parametrize("n_loads", [4, LOAD_SLOTS + 1])
 def test_rails_at_equals_rail_at(n_loads):
     # more loads than cache slots takes the direct path; both must equal the single-point

@@ -176,12 +176,52 @@ def _load_sines(track, st, x_loads):
             return True
     sn = st.load_sin
     sin_t = st.load_sin_t
-    buf = st.window_buf
+    cos_t = st.load_cos_t
+    nm = track.n_modes
+    # _mode_sines for every load, the loads side by side (the same operations per load and mode,
+    # so the same bits, tests; four loads as four lanes: 1.7 -> 1.1 us per step): the first
+    # SINE_BLOCK terms by the angle-addition recurrence, then each from the one SINE_BLOCK back
+    m0 = min(nm, SINE_BLOCK)
     for j in range(n):
-        _mode_sines(track, x_loads[j], sn[j], buf)
+        theta = math.pi * x_loads[j] / track.length
+        c1 = math.cos(theta)
+        s1 = math.sin(theta)
+        sk = s1
+        ck = c1
+        for k in range(m0):
+            sin_t[k, j] = sk
+            cos_t[k, j] = ck
+            sk, ck = sk * c1 + ck * s1, ck * c1 - sk * s1
+        st.load_gain[j, 0, 0] = math.cos(SINE_BLOCK * theta)  # scratch (the loads' factors come later)
+        st.load_gain[j, 0, 1] = math.sin(SINE_BLOCK * theta)
         load_x[j] = x_loads[j]
-        for k in range(track.n_modes):
-            sin_t[k, j] = sn[j, k]
+    g = st.load_gain
+    j0 = 0
+    while j0 + 4 <= n:  # four loads as four lanes
+        cb0, cb1, cb2, cb3 = g[j0, 0, 0], g[j0 + 1, 0, 0], g[j0 + 2, 0, 0], g[j0 + 3, 0, 0]
+        sb0, sb1, sb2, sb3 = g[j0, 0, 1], g[j0 + 1, 0, 1], g[j0 + 2, 0, 1], g[j0 + 3, 0, 1]
+        for k in range(SINE_BLOCK, nm):
+            b = k - SINE_BLOCK
+            s0, s1_, s2, s3 = sin_t[b, j0], sin_t[b, j0 + 1], sin_t[b, j0 + 2], sin_t[b, j0 + 3]
+            c0, c1_, c2, c3 = cos_t[b, j0], cos_t[b, j0 + 1], cos_t[b, j0 + 2], cos_t[b, j0 + 3]
+            sin_t[k, j0] = s0 * cb0 + c0 * sb0
+            sin_t[k, j0 + 1] = s1_ * cb1 + c1_ * sb1
+            sin_t[k, j0 + 2] = s2 * cb2 + c2 * sb2
+            sin_t[k, j0 + 3] = s3 * cb3 + c3 * sb3
+            cos_t[k, j0] = c0 * cb0 - s0 * sb0
+            cos_t[k, j0 + 1] = c1_ * cb1 - s1_ * sb1
+            cos_t[k, j0 + 2] = c2 * cb2 - s2 * sb2
+            cos_t[k, j0 + 3] = c3 * cb3 - s3 * sb3
+        j0 += 4
+    for j in range(j0, n):
+        cb = g[j, 0, 0]
+        sb = g[j, 0, 1]
+        for k in range(SINE_BLOCK, nm):
+            sin_t[k, j] = sin_t[k - SINE_BLOCK, j] * cb + cos_t[k - SINE_BLOCK, j] * sb
+            cos_t[k, j] = cos_t[k - SINE_BLOCK, j] * cb - sin_t[k - SINE_BLOCK, j] * sb
+    for j in range(n):
+        for k in range(nm):
+            sn[j, k] = sin_t[k, j]
     st.load_n[0] = n
     return True
 

@@ -161,9 +161,11 @@ class TrackState(NamedTuple):
         :func:`~vtsafety.track.kernels.rails_at` and reused for the wheel loads.
     load_sin_t : float64[n_modes, LOAD_SLOTS]
         The same, transposed (the wheels side by side for the rail-head sums).
+    load_cos_t : float64[n_modes, LOAD_SLOTS]
+        Scratch: the cosines of the mode-shape recurrence.
     load_gain : float64[LOAD_SLOTS, 3, 2]
         Scratch: per cached wheel position, field and rail, the factor of its mode shapes in the
-        rail accelerations.
+        rail accelerations (before that, in [j, 0, :], the rotation of its mode-shape recurrence).
     """
 
     rail_x: np.ndarray
@@ -183,6 +185,7 @@ class TrackState(NamedTuple):
     load_n: np.ndarray
     load_sin: np.ndarray
     load_sin_t: np.ndarray
+    load_cos_t: np.ndarray
     load_gain: np.ndarray
 
 
@@ -490,6 +493,7 @@ def new_track_state(track: TrackModel) -> TrackState:
         load_n=np.zeros(1, dtype=np.int64),
         load_sin=np.zeros((LOAD_SLOTS, nm)),
         load_sin_t=np.zeros((nm, LOAD_SLOTS)),
+        load_cos_t=np.zeros((nm, LOAD_SLOTS)),
         load_gain=np.zeros((LOAD_SLOTS, 3, 2)),
     )
 
