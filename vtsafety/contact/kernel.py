@@ -98,8 +98,12 @@ def _point(cm, side, ws, rail_row, speed, gap, uw, ur, px, py, pz, weight, o, ou
     alpha_loc = math.atan(side * dzr)
     alpha = alpha_loc + rail_row[2]
     r_roll = cm.r0 + h
-    curv_w = -d2h / (1.0 + dh * dh) ** 1.5
-    curv_r = -d2zr / (1.0 + dzr * dzr) ** 1.5
+    # q^1.5 as q sqrt(q): the same to round-off, two square roots instead of two calls of pow
+    # (22.8-22.9 against 23.2-23.3 us per step of a paper sample)
+    qw = 1.0 + dh * dh
+    qr = 1.0 + dzr * dzr
+    curv_w = -d2h / (qw * math.sqrt(qw))
+    curv_r = -d2zr / (qr * math.sqrt(qr))
     ry = side * cm.rail_y0 + rail_row[0]
     rz = rail_row[1]
     out_diag_row[o + DIAG_DELTA] = side * alpha
