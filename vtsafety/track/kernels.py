@@ -336,7 +336,7 @@ def _support_projection(track, st):
         return
     if track.class_layout == CLASSES_FOLDED:
         # the general sums written out for the folded layout (the same operations in the same
-        # order: 0 + 1 x_r, then + (-1) x_(2N - r)), in contiguous loops: 1.8 -> 0.4 us per step
+        # order: 0 + 1 x_r, then + (-1) x_(2N - r)), in contiguous loops: 1.8 -> 1.0-1.1 us per step
         n = track.n_classes
         for f in range(3):
             for s in range(2):
@@ -353,8 +353,8 @@ def _support_projection(track, st):
         return
     mode_class = track.mode_class
     mode_sign = track.mode_sign
-    # field by field, each class summing its modes in mode order (one contiguous row at a time:
-    # 1.9 -> 0.9 us per step on the shipped model against six rows touched per mode)
+    # field by field, each class summing its modes in mode order (one contiguous row at a time
+    # rather than six rows touched per mode)
     for f in range(3):
         for s in range(2):
             uxr = ux[f, s]
