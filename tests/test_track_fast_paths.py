@@ -132,8 +132,8 @@ def test_cached_mode_shapes_follow_the_positions():
 @pytest.mark.parametrize("n_loads", [4, LOAD_SLOTS + 1])
 @pytest.mark.parametrize("bad", [math.nan, math.inf])
 def test_a_non_finite_load_is_reported(n_loads, bad):
-    # the acceleration pass checks every modal acceleration for NaN / inf (four lanes of
-    # x * 0.0 on the cached path, one sum on the direct one): one bad wheel load must say so
+    # the acceleration pass checks every modal acceleration for NaN / inf (x * 0.0 summed in
+    # four lanes), after the cached and after the direct load path: one bad wheel load must say so
     from vtsafety.track.kernels import TRACK_NONFINITE
 
     tm = build_track(TrackParams(window_length=250.0, window_step=10.0, vehicle_length=20.0))
@@ -200,9 +200,9 @@ def test_identity_classes_copy_equals_the_general_projection():
 @pytest.mark.parametrize("extra", [1, 60, "2N+1"])
 def test_folded_classes_equal_the_general_projection(extra):
     # more modes than supports, up to 2 N + 1: the modes above N fold back onto the classes
-    # (the converged default's 408 modes on 255 supports); the folded loops must give exactly
-    # the general projection and modal part (the same operations in the same order), hence
-    # bit-identical steps; beyond 2 N + 1 the modes alias more than twice: the general path
+    # (the converged default's 408 modes on 255 supports); the folded projection must give
+    # exactly the general one (the same operations in the same order), hence bit-identical
+    # steps; beyond 2 N + 1 the modes alias more than twice: the general path
     base = build_track(TrackParams(run_length=60.0, vehicle_length=20.0))
     n_sup = base.n_supports
     n_modes = 2 * n_sup + 1 if extra == "2N+1" else n_sup + extra
