@@ -114,9 +114,10 @@ def test_axis_ratio_limits():
 def test_spline_axis_ratio_is_the_secant_solution_to_its_tolerance():
     """The kernel's Hertz law reads the axis ratio from a spline; it must give the secant's k
     (and so the same P, a, b) to the secant's own accuracy: its residual is below 1e-13 in
-    ln(B/A), and dk/k = d ln(B/A) / (d ln(B/A) / d ln k) with |d ln(B/A)/d ln k| >= 1.5, so
-    ~1e-13 of k; 1e-12 leaves room for the rounding of the spline and the elliptic integrals
-    (P ~ k-dependent factors of order one per unit dk/k)."""
+    ln(B/A), and ln k changes with ln(B/A) at a rate of order one (about 2/3, Greenwood's
+    k ~ (A/B)^(2/3)), so ~1e-13 of k (measured: 2.6e-13 at 2 10^4 ratios); 1e-12 leaves room for
+    the rounding of the spline and the elliptic integrals (P, a, b depend on k through factors of
+    order one)."""
     sp = hertz_tables()
     rng = np.random.default_rng(7)
     ratios = np.concatenate([np.exp(rng.uniform(0.0, AXIS_X_MAX, 3000)),

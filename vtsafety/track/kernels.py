@@ -136,7 +136,9 @@ def _mode_sines(track, x, sn, cs):
 
     The first SINE_BLOCK terms come from the angle-addition recurrence, the rest from rotating
     the term SINE_BLOCK places back by SINE_BLOCK theta, so that the recurrence runs in
-    SINE_BLOCK independent lanes; its round-off grows like (n_modes / SINE_BLOCK) eps.
+    SINE_BLOCK independent lanes; its round-off grows like (n_modes / SINE_BLOCK) eps.  The step
+    computes the same recurrence for all wheels at once (:func:`_load_sines`); this one-position
+    form is its reference (tests/test_track_fast_paths.py checks the two bit for bit).
     """
     nm = track.n_modes
     theta = math.pi * x / track.length

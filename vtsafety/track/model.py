@@ -151,7 +151,7 @@ class TrackState(NamedTuple):
     newmark_dt : float64[1]
         Time step the cache belongs to (0: not built yet).
     window_buf : float64[n_modes]
-        Scratch of the moving-segment transfer and of the mode-shape recurrence.
+        Scratch of the moving-segment transfer.
     load_x : float64[LOAD_SLOTS]
         Track positions the cached mode shapes ``load_sin`` belong to.
     load_n : int64[1]
