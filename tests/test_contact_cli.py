@@ -22,8 +22,7 @@ def _json(args):
 
 
 def test_default_pair_is_sensible():
-    # up to 5 mm: from 6.44 to 7.96 mm the default pair's flank lies nearly conformal against the
-    # gauge corner, where the loaded balance of Hertz points has no solution (reported as such)
+    # up to 5 mm: the tread (the flank's balance: tests/test_contact_conformal.py)
     doc = _json(["--y-max", "5", "--step", "0.5"])
     names = [c["name"] for c in doc["columns"]]
     units = {c["name"]: c["unit"] for c in doc["columns"]}
@@ -91,12 +90,14 @@ MBENCH = ["--wheel", "tests/data/reference/profiles/MBench_S1002_v3.prw",
 
 
 def test_unbalanced_loaded_solve_is_flagged_never_printed_as_a_result(repo_root, monkeypatch):
-    """Manchester A-2.2 pair (S1002 / UIC60, 20 kN): between 6.5 and 7.5 mm the single-point
-    contact jumps to the flange and the loaded force balance has no solution (the summed wheel
-    load reached 22-195 kN instead of 20 kN).  Those rows carry status 8, converged = false and
-    no values; every other row carries the axle load."""
+    """Manchester A-2.2 pair (S1002 / UIC60, 20 kN) with Hertz ellipses on the flank too
+    (``--flank hertz``): between 6.5 and 7.5 mm the deepest point jumps along the flank and the
+    loaded force balance has no solution (the summed wheel load reached 22-195 kN instead of
+    20 kN).  Those rows carry status 8, converged = false and no values; every other row carries
+    the axle load."""
     monkeypatch.chdir(repo_root)
-    doc = _json(MBENCH)
+    doc = _json(MBENCH + ["--flank", "hertz"])
+    assert doc["flank"] == "hertz"
     names = [c["name"] for c in doc["columns"]]
     rows = np.array([[np.nan if v is None else v for v in r] for r in doc["rows"]])
     y = rows[:, names.index("y")]
@@ -110,6 +111,21 @@ def test_unbalanced_loaded_solve_is_flagged_never_printed_as_a_result(repo_root,
     fz = rows[:, names.index("Fz_sum")]
     np.testing.assert_allclose(fz[conv], 20.0, rtol=1e-6)  # the balance tolerance
     assert np.all(np.abs(fz[bad] - 20.0) > 1.0)  # why they are flagged
+
+
+def test_the_conformal_flank_balances_every_shift_of_the_benchmark_pair(repo_root, monkeypatch):
+    """The same pair with the default conformal flank patch (vtsafety.contact.conformal): the
+    balance is met at every shift, 6.5-7.5 mm included, with the axle load carried."""
+    monkeypatch.chdir(repo_root)
+    doc = _json(MBENCH)
+    assert doc["flank"] == "conformal" and doc["unconverged_rows"] == 0 and all(doc["converged"])
+    names = [c["name"] for c in doc["columns"]]
+    rows = np.array([[np.nan if v is None else v for v in r] for r in doc["rows"]])
+    np.testing.assert_allclose(rows[:, names.index("Fz_sum")], 20.0, rtol=1e-6)
+    y = rows[:, names.index("y")]
+    angle = rows[:, names.index("angle_left")]
+    # the flange carries the load there: contact angles of the flank, not the tread's
+    assert np.all(angle[(y >= 6.5) & (y <= 7.5)] > 30.0)
 
 
 def test_yaw_mirror_symmetry(repo_root, monkeypatch):

@@ -127,8 +127,10 @@ def _loaded_sweep(points, shifts):
 
     cm = study.contact_model(scenario_from_text(f"contact: {{points: {points}, {PAIR}}}\n"))
     ok, p_left, h = [], [], []
-    for y in shifts:
-        _, _, d, converged, _ = _loaded(cm, float(y), 140e3)
+    start = None
+    for y in shifts:  # from the centre outwards, each from its neighbour's balance (as characterise)
+        _, phi, d, converged, _, z = _loaded(cm, float(y), 140e3, 0.0, start)
+        start = (z, phi) if converged else None
         ok.append(converged)
         p_left.append(d[0, K.DIAG_P])
         h.append(d[0, K.DIAG_Q] + d[1, K.DIAG_Q])
@@ -191,7 +193,7 @@ def test_the_approach_weight_is_continuous_at_birth_parting_and_the_swap_of_the_
 TAPER_TREAD, TAPER_INNER, KINK, R_HEAD = 1.0 / 40.0, 0.2, -15.8e-3, 0.1
 
 
-def _two_cone_model(geometry):
+def _two_cone_model(geometry, conformal=False):
     from vtsafety.contact.model import GEOMETRY_MODES, ContactParams, build_contact_model
     from vtsafety.contact.profiles import Profile, resample
 
@@ -199,9 +201,10 @@ def _two_cone_model(geometry):
     h = np.where(u >= KINK, -TAPER_TREAD * u, -TAPER_TREAD * KINK - TAPER_INNER * (u - KINK))
     pts = np.column_stack([u, h])
     wheel = Profile("two cones", "wheel", pts, resample(pts), "tests")
-    # the circle's head is 36 mm wide: its gauge point is taken 3 mm below the crown
+    # the circle's head is 36 mm wide: its gauge point is taken 3 mm below the crown; Hertz
+    # ellipses on the 11.3 degree inner cone too (its conformal patch: test_contact_conformal.py)
     params = ContactParams(rail_cant=0.0, gauge_depth=3.0e-3, multi_point=True,
-                           geometry_mode=GEOMETRY_MODES[geometry])
+                           geometry_mode=GEOMETRY_MODES[geometry], conformal=conformal)
     return build_contact_model(wheel, f"circle:{R_HEAD}", params)
 
 
@@ -256,7 +259,7 @@ def test_the_wheelset_force_is_the_sum_over_every_point():
     from vtsafety.contact.characterise import _loaded
 
     cm = study.contact_model(scenario_from_text(f"contact: {{points: multi, {PAIR}}}\n"))
-    _, phi, d, ok, fz = _loaded(cm, 9.0e-3, 140e3)  # on the flange, two points on the left wheel
+    _, phi, d, ok, fz, _ = _loaded(cm, 9.0e-3, 140e3)  # on the flange, two points on the left wheel
     assert ok and d[0, K.DIAG_NPOINTS] == 2
     per_point = sum(d[w, o + K.DIAG_P] for w in range(2)
                     for o in (0, K.DIAG_SECONDARY, K.DIAG_SECONDARY + K.N_POINT_DIAG))
@@ -272,7 +275,9 @@ def test_the_wheelset_force_is_the_sum_over_every_point():
 def test_characterisation_lists_the_points_per_wheel():
     from vtsafety.contact.characterise import characterise
 
-    shifts = np.array([0.0, 9.0e-3])
+    # 9.1 mm: at 9.00-9.04 mm the single point jumps between tread and flange root, and its
+    # balance has no solution (as at 4.27 mm)
+    shifts = np.array([0.0, 9.1e-3])
     names = None
     res = {}
     for points in ("multi", "single"):
@@ -285,8 +290,8 @@ def test_characterisation_lists_the_points_per_wheel():
     assert multi[0, k("points_left")] == 1 and multi[1, k("points_left")] == 2
     assert multi[1, k("N2_left")] > 1.0 and multi[1, k("yw2_left")] < -10.0  # on the flange [kN, mm]
     assert np.all(single[:, k("points_left")] == 1) and np.all(single[:, k("N2_left")] == 0.0)
-    # at 9 mm the second point (flange root, -17.5 mm on the profile) carries 42.9 kN normal force:
-    # H -16.0 kN against -26.1 kN with one point
+    # at 9.1 mm the second point (-17.9 mm on the profile) carries 33.5 kN normal force:
+    # H -18.6 kN against -25.0 kN with one point
     assert abs(multi[1, k("H")]) < abs(single[1, k("H")]) - 5.0
 
 

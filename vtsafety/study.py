@@ -112,6 +112,7 @@ def contact_model(scenario: Scenario):
         shear_centre_depth=scenario.track.rail.shear_centre_depth,
         normal_model=cm.hertz.NORMAL_MODELS[c.normal_model], creep_model=cm.creep.CREEP_MODELS[c.creep_model],
         geometry_mode=cm.GEOMETRY_MODES[c.geometry], multi_point=c.points == "multi",
+        conformal=c.flank == "conformal",
     )
     return build_contact_model(wheel=c.wheel_profile, rail=c.rail_profile, params=params)
 

@@ -31,6 +31,14 @@ def _points(text: str) -> bool:
     return text == "multi"
 
 
+def _flank(text: str) -> bool:
+    from vtsafety.errors import ConfigError
+
+    if text not in ("conformal", "hertz"):
+        raise ConfigError(f"--flank must be conformal or hertz, not {text!r}")
+    return text == "conformal"
+
+
 @handle_errors
 def contact(
     wheel: Annotated[Optional[str], typer.Option("--wheel", help="Wheel profile: S1002, cone:1/40 or a file (.csv, .prw) [default: scenario or S1002].")] = None,
@@ -45,6 +53,7 @@ def contact(
     axle_load: Annotated[Optional[float], typer.Option("--axle-load", help="Axle load for the Hertz ellipse and normal forces [kN] (default: scenario weight share or 140).")] = None,
     friction: Annotated[Optional[float], typer.Option("--friction", help="Friction coefficient [-].")] = None,
     points: Annotated[Optional[str], typer.Option("--points", help="Contact points per wheel: multi (every separate valley of the gap) or single (the deepest) [default: scenario or multi].")] = None,
+    flank: Annotated[Optional[str], typer.Option("--flank", help="Normal contact on the flange root and flank: conformal (a patch over the point's interpenetration region) or hertz (one ellipse at the deepest point) [default: scenario or conformal].")] = None,
     y_max: Annotated[float, typer.Option("--y-max", help="Largest lateral displacement of the sweep [mm].", min=0.1, max=30.0)] = 10.0,
     step: Annotated[float, typer.Option("--step", help="Step of the sweep [mm].", min=0.01, max=5.0)] = 0.5,
     amplitude: Annotated[float, typer.Option("--amplitude", help="Amplitude for the equivalent conicity [mm].", min=0.1, max=15.0)] = 3.0,
@@ -69,7 +78,7 @@ def contact(
         "gauge_depth": 0.016, "back_to_back": pair["flange_back_distance"].default, "r0": 0.43,
         "cant": 1.0 / 40.0, "axle_load": 140e3, "friction": 0.3,
         "young_modulus": 2.059e11, "poisson": 0.3, "normal_model": 0, "creep_model": 0,
-        "multi_point": pair["points"].default == "multi",
+        "multi_point": pair["points"].default == "multi", "conformal": pair["flank"].default == "conformal",
     }
     if scenario is not None:
         from vtsafety.config import load_scenario
@@ -83,7 +92,7 @@ def contact(
             cant=c.rail_cant, friction=c.friction, young_modulus=c.youngs_modulus,
             poisson=c.poisson_ratio, normal_model=NORMAL_MODELS[c.normal_model],
             creep_model=CREEP_MODELS[c.creep_model], multi_point=c.points == "multi",
-            r0=sc.vehicle.geometry.wheel_radius,
+            conformal=c.flank == "conformal", r0=sc.vehicle.geometry.wheel_radius,
         )
         load = getattr(sc, "static_axle_load", None)
         if callable(load):
@@ -98,6 +107,7 @@ def contact(
         "axle_load": None if axle_load is None else axle_load * 1e3,
         "friction": friction,
         "multi_point": None if points is None else _points(points),
+        "conformal": None if flank is None else _flank(flank),
     }
     settings.update({k: v for k, v in overrides.items() if v is not None})
     if not settings["axle_load"] > 0:
@@ -108,6 +118,7 @@ def contact(
         gauge_depth=settings["gauge_depth"], back_to_back=settings["back_to_back"],
         flange_back_position=flange_back * 1e-3, normal_model=settings["normal_model"],
         creep_model=settings["creep_model"], multi_point=settings["multi_point"],
+        conformal=settings["conformal"],
     )
     err_console.print("building the contact model (first run compiles, ~1 min) ...", markup=False)
     cm = build_contact_model(settings["wheel"], settings["rail"], params)
@@ -122,6 +133,8 @@ def contact(
         "contact_half_distance_m": cm.b, "rail_head_lateral_position_m": cm.rail_y0,
         "rolling_radius_m": settings["r0"], "rail_cant": settings["cant"],
         "axle_load_N": settings["axle_load"], "friction": settings["friction"],
+        "points": "multi" if settings["multi_point"] else "single",
+        "flank": "conformal" if settings["conformal"] else "hertz",
         "equivalent_conicity": result.conicity, "conicity_amplitude_m": result.amplitude,
         "conicity_method": "kinematic wavelength (UIC 519 definition): 4 pi^2 r0 b / L^2",
         "yaw_rad": yaw * 1e-3,

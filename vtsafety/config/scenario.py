@@ -355,6 +355,12 @@ class Contact(Section):
     normal_model: Literal["hertz", "hertz_fit"] = Field("hertz", description="Normal contact: elliptic-integral Hertz, or the paper's F1/F2 fit (eq. 33) [-]")
     creep_model: Literal["kalker_table", "kalker_fit"] = Field("kalker_table", description="Kalker coefficients: Table E.3 interpolation, or the paper's fit (eq. 39) [-]")
     geometry: Literal["table", "online"] = Field("table", description="Contact geometry: precomputed table fast path, or online search every step [-]")
+    flank: Literal["conformal", "hertz"] = Field(
+        "conformal", description="Normal contact on the flange root and flank (contact angle above 10 degrees): "
+                                 "conformal = a patch over the interpenetration region of the point's valley "
+                                 "(its centroid, approach and equivalent curvature; continuous where the deepest "
+                                 "point jumps along a conformal flank), blended in up to 16 degrees; hertz = one "
+                                 "Hertz ellipse at the deepest point everywhere [-]")
     points: Literal["single", "multi"] = Field(
         "multi", description="Contact points per wheel: multi = every separate valley of the wheel-rail gap carries "
                              "load (tread and flange, or tread and gauge-side tread, at once; a valley joined to the "

@@ -107,15 +107,28 @@ class Characterisation(NamedTuple):
     converged: np.ndarray  # bool[n_shift] loaded force balance met (BALANCE_TOLERANCE)
 
 
-def _loaded(cm: ContactModel, y: float, axle_load: float, yaw: float = 0.0):
-    """Rigid-contact roll, then (z, roll) with Fz = axle load and no roll moment (load at the
-    centre, roll free) by Newton with finite-difference Jacobian, at wheelset yaw ``yaw`` [rad].
+def _loaded(cm: ContactModel, y: float, axle_load: float, yaw: float = 0.0, start=None):
+    """(z, roll) with Fz = axle load and no roll moment (load at the centre, roll free) by Newton
+    with finite-difference Jacobian, at wheelset yaw ``yaw`` [rad], from ``start`` = (z, roll)
+    (a neighbouring shift's balance) or, where none is given or it does not converge from
+    there, from the rigid-contact position.
 
-    Returns ``(status, roll, diag, converged, fz)``: ``converged`` when the residual is below
+    Returns ``(status, roll, diag, converged, fz, z)``: ``converged`` when the residual is below
     :data:`BALANCE_TOLERANCE`, ``fz`` the vertical force reached [N]."""
     rail = np.zeros((2, 6))
     pos = np.zeros(2)
     status = rigid_contact_position(cm, y, rail, pos)
+    if start is not None:
+        st, x, diag, converged, fz = _balance(cm, y, axle_load, yaw, np.array(start, dtype=float))
+        if converged:
+            return max(status, st), x[1], diag, True, fz, x[0]
+    st, x, diag, converged, fz = _balance(cm, y, axle_load, yaw, np.array([pos[0] - 1e-4, pos[1]]))
+    return max(status, st), x[1], diag, converged, fz, x[0]
+
+
+def _balance(cm: ContactModel, y: float, axle_load: float, yaw: float, x: np.ndarray):
+    """Newton iteration of :func:`_loaded` from ``x`` = (z, roll): (status, x, diag, converged, fz)."""
+    rail = np.zeros((2, 6))
     out_ws, out_rail, diag = np.zeros(6), np.zeros((2, 4)), np.zeros((2, N_DIAG))
     ws = np.zeros(9)
     ws[0] = y
@@ -126,7 +139,6 @@ def _loaded(cm: ContactModel, y: float, axle_load: float, yaw: float = 0.0):
         st = wheelset_contact(cm, ws, rail, 0.0, out_ws, out_rail, diag)
         return np.array([(out_ws[2] - axle_load) / axle_load, out_ws[3] / (axle_load * cm.b)]), st
 
-    x = np.array([pos[0] - 1e-4, pos[1]])
     st = 0
     for _ in range(40):
         f, st = resid(*x)
@@ -155,7 +167,7 @@ def _loaded(cm: ContactModel, y: float, axle_load: float, yaw: float = 0.0):
         x = x + scale * dx
     f, st = resid(*x)
     converged = bool(np.all(np.isfinite(f)) and np.max(np.abs(f)) < BALANCE_TOLERANCE)
-    return max(status, st), x[1], diag.copy(), converged, float(out_ws[2])
+    return st, x, diag.copy(), converged, float(out_ws[2])
 
 
 def characterise(cm: ContactModel, shifts, *, axle_load: float = 140e3, amplitude: float = 0.003,
@@ -183,8 +195,21 @@ def characterise(cm: ContactModel, shifts, *, axle_load: float = 140e3, amplitud
     rows = np.empty((shifts.size, len(COLUMNS)))
     status = np.zeros(shifts.size, dtype=int)
     converged = np.zeros(shifts.size, dtype=bool)
+    # from the shift nearest the centre outwards, each balance starting from its inner
+    # neighbour's: the wheelset is pushed over, along the loading path, and where the flank
+    # admits more than one balance (from about 6.6 mm on the default pair: the far wheel lifted
+    # and the resultant through the centre, or the wheel climbed onto the flange) this one is
+    # taken; the rigid-contact start is the fallback
+    solved = {}
+    order = np.argsort(shifts, kind="stable")
+    centre = int(np.argmin(np.abs(shifts[order]))) if shifts.size else 0
+    for run in (order[centre:], order[:centre][::-1]):
+        start = None
+        for i in run:
+            solved[i] = _loaded(cm, float(shifts[i]), axle_load, yaw, start)
+            start = (solved[i][5], solved[i][1]) if solved[i][3] else None
     for i, y in enumerate(shifts):
-        st, phi, d, ok, fz = _loaded(cm, float(y), axle_load, yaw)
+        st, phi, d, ok, fz, _ = solved[i]
         status[i] = st if ok else STATUS_UNCONVERGED
         converged[i] = ok
         L, R = d[0], d[1]

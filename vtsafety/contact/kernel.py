@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 
 from vtsafety._jit import njit
+from vtsafety.contact.conformal import conformal_share, flank_patch, patch_point
 from vtsafety.contact.creep import CREEP_KALKER, kalker_fit_t, kalker_lookup_t, she_factor
 from vtsafety.contact.geometry import (CONTACT_LIFT, CONTACT_OK, CONTACT_RANGE, GEOMETRY_ONLINE, GEOMETRY_TABLE,
                                        N_SEARCH, NO_RAIL_GAP, S_GAP, S_PX, S_PY, S_PZ, S_STATUS, S_UR, S_UW,
@@ -69,9 +70,10 @@ DIAG_CURV_W = 22  # lateral curvature of the wheel profile at the contact (conve
 DIAG_CURV_R = 23  # lateral curvature of the rail profile at the contact (convex +) [1/m]
 DIAG_X = 24  # longitudinal position of the contact point (yaw lead) [m]
 DIAG_WEIGHT = 25  # factor on the normal approach (vtsafety.contact.points.approach_weight; 1: full)
+DIAG_CONFORMAL = 26  # share of the conformal flank patch in the point (vtsafety.contact.conformal; 0: Hertz)
 #: columns per contact point; the first block is the deepest point's, except that DIAG_P, DIAG_Q
 #: and DIAG_INCONTACT of the first block are the wheel's totals over all its points
-N_POINT_DIAG = 26
+N_POINT_DIAG = 27
 #: the separate points of slots 1 and 2 (vtsafety.contact.points): the same columns, each
 #: point's own, from DIAG_SECONDARY + (slot - 1) * N_POINT_DIAG; zero where no such point touches
 DIAG_SECONDARY = N_POINT_DIAG
@@ -79,23 +81,47 @@ DIAG_NPOINTS = 3 * N_POINT_DIAG  # number of the wheel's points in contact
 N_DIAG = DIAG_NPOINTS + 1
 
 @njit(refcount=False)
-def _point(cm, side, ws, rail_row, speed, gap, uw, ur, px, py, pz, weight, o, out_ws, out_rail_row,
-           out_diag_row):
+def _point(cm, side, ws, rail_row, speed, gap, uw, ur, px, py, pz, weight, u_lo, f_lo, u_hi, f_hi, o, out_ws,
+           out_rail_row, out_diag_row):
     """Forces of one contact point with its normal approach scaled by ``weight``: adds its load
     to ``out_ws`` and ``out_rail_row``, writes its diagnostics from column ``o`` (0: the wheel's
     deepest point, which also sets the rail row's contact position and its geometry columns even
-    when lifted).  True when it touches."""
+    when lifted).  True when it touches.
+
+    On the flange root and flank (contact angle above conformal.ANGLE_START) the point becomes
+    the conformal patch of its valley, blended with the Hertz point up to conformal.ANGLE_FULL:
+    position, approach and lateral curvature move from the point's to the patch's.  ``u_lo``,
+    ``u_hi`` are the ridges to the wheel's other points (NaN: none) and ``f_lo``, ``f_hi`` the
+    shares of the regions beyond them that the patch takes (vtsafety.contact.conformal)."""
     y = ws[0]
     z = ws[1]
     phi = ws[2]
     psi = ws[3]
+    dzr = _lin(cm.rail_u0, cm.rail_du, cm.rail_dz, ur)
+    alpha_loc = math.atan(side * dzr)
+    share = 0.0
+    if cm.conformal != 0:
+        share = conformal_share(side * alpha_loc)
+    approach_patch = 0.0
+    b_eq = 0.0
+    if share > 0.0:
+        delta_p, u_c, b_eq, ok = flank_patch(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2], uw,
+                                             u_lo, f_lo, u_hi, f_hi)
+        if ok:
+            approach_h = -gap * math.cos(alpha_loc)
+            approach_patch = approach_h + share * (delta_p - approach_h)
+            uw = uw + share * (u_c - uw)
+            gap, ur, px, py, pz, _ = patch_point(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2],
+                                                 uw)
+            dzr = _lin(cm.rail_u0, cm.rail_du, cm.rail_dz, ur)
+            alpha_loc = math.atan(side * dzr)
+        else:
+            share = 0.0
     # profile quantities at the contact
     h, _ = _hermite(cm.wheel_u0, cm.wheel_du, cm.wheel_h, cm.wheel_dh, uw)
     dh = _lin(cm.wheel_u0, cm.wheel_du, cm.wheel_dh, uw)
     d2h = _lin(cm.wheel_u0, cm.wheel_du, cm.wheel_d2h, uw)
-    dzr = _lin(cm.rail_u0, cm.rail_du, cm.rail_dz, ur)
     d2zr = _lin(cm.rail_u0, cm.rail_du, cm.rail_d2z, ur)
-    alpha_loc = math.atan(side * dzr)
     alpha = alpha_loc + rail_row[2]
     r_roll = cm.r0 + h
     # q^1.5 as q sqrt(q): the same to round-off, two square roots instead of two calls of pow
@@ -115,18 +141,24 @@ def _point(cm, side, ws, rail_row, speed, gap, uw, ur, px, py, pz, weight, o, ou
     out_diag_row[o + DIAG_CURV_R] = curv_r
     out_diag_row[o + DIAG_X] = px
     out_diag_row[o + DIAG_WEIGHT] = weight
+    out_diag_row[o + DIAG_CONFORMAL] = share
     if o == 0:
         out_rail_row[0] = 0.0
         out_rail_row[1] = 0.0
         out_rail_row[2] = 0.0
         out_rail_row[3] = py - ry
-    approach = -gap * math.cos(alpha_loc) * weight
+    if share > 0.0:
+        approach = approach_patch * weight
+    else:
+        approach = -gap * math.cos(alpha_loc) * weight
     if approach <= 0.0:
         return False
     # normal contact: curvature half-sums along x (rolling) and y (lateral)
     cos_g = 1.0 / math.sqrt(1.0 + dh * dh)
     curv_x = 0.5 * cos_g / r_roll
     curv_y = 0.5 * (curv_w + curv_r)
+    if share > 0.0:
+        curv_y = curv_y + share * (b_eq - curv_y)
     if curv_y < MIN_CURV_RATIO * curv_x:
         curv_y = MIN_CURV_RATIO * curv_x
     if curv_x <= curv_y:
@@ -267,8 +299,12 @@ def _one_wheel(cm, side, ws, rail_row, speed, out_ws, out_rail_row, out_diag_row
     else:
         t0, t1, t2, q1, q2 = online_points(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2])
     status = t0[6]
-    touching = _point(cm, side, ws, rail_row, speed, t0[0], t0[1], t0[2], t0[3], t0[4], t0[5], 1.0, 0, out_ws,
-                      out_rail_row, out_diag_row)
+    # the separate points' approach weights; a conformal patch of the deepest point takes the
+    # rest of each one's region beyond the ridge (conformal.flank_patch)
+    w1 = approach_weight(t0[0], t1[0], q1[0]) if separate(t1) else 0.0
+    w2 = approach_weight(t0[0], t2[0], q2[0]) if separate(t2) else 0.0
+    touching = _point(cm, side, ws, rail_row, speed, t0[0], t0[1], t0[2], t0[3], t0[4], t0[5], 1.0, q1[1], 1.0 - w1,
+                      q2[1], 1.0 - w2, 0, out_ws, out_rail_row, out_diag_row)
     if not touching:
         # the deepest point does not touch: no other does
         if status == CONTACT_OK:
@@ -280,10 +316,13 @@ def _one_wheel(cm, side, ws, rail_row, speed, out_ws, out_rail_row, out_diag_row
         if not separate(t):
             continue  # an empty slot, a valley not overlapping or at a profile edge
         q = q1 if slot == 1 else q2
-        weight = approach_weight(t0[0], t[0], q[0])
+        weight = w1 if slot == 1 else w2
         o = DIAG_SECONDARY + (slot - 1) * N_POINT_DIAG
-        if _point(cm, side, ws, rail_row, speed, t[0], t[1], t[2], t[3], t[4], t[5], weight, o, out_ws,
-                  out_rail_row, out_diag_row):
+        # a further point's patch ends at the ridge towards the deepest one
+        u_lo = math.nan if slot == 1 else q[1]
+        u_hi = q[1] if slot == 1 else math.nan
+        if _point(cm, side, ws, rail_row, speed, t[0], t[1], t[2], t[3], t[4], t[5], weight, u_lo, 0.0, u_hi, 0.0, o,
+                  out_ws, out_rail_row, out_diag_row):
             out_diag_row[DIAG_P] += out_diag_row[o + DIAG_P]
             out_diag_row[DIAG_Q] += out_diag_row[o + DIAG_Q]
             n += 1
@@ -335,7 +374,7 @@ def wheelset_contact(cm, ws, rail, speed, out_ws, out_rail, out_diag):
 
 
 __all__ = [  # the geometry's names are re-exported: the contact's kernels import from here
-    "CONTACT_LIFT", "CONTACT_OK", "CONTACT_RANGE", "DIAG_NPOINTS", "DIAG_SECONDARY", "DIAG_WEIGHT", "GEOMETRY_ONLINE",
+    "CONTACT_LIFT", "CONTACT_OK", "CONTACT_RANGE", "DIAG_CONFORMAL", "DIAG_NPOINTS", "DIAG_SECONDARY", "DIAG_WEIGHT", "GEOMETRY_ONLINE",
     "GEOMETRY_TABLE", "MIN_CURV_RATIO", "NO_RAIL_GAP", "N_DIAG", "N_POINT_DIAG", "N_SEARCH", "S_GAP", "S_PX", "S_PY",
     "S_PZ", "S_STATUS", "S_UR", "S_UW", "TABLE_REFINE_STEP", "TABLE_SLOT_FIELDS", "V_CREEP_MIN", "_locate",
     "_search", "_table", "fill_table", "search_wheel", "wheelset_contact",

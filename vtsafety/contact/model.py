@@ -80,6 +80,9 @@ class ContactParams(NamedTuple):
     multi_point : bool
         Every separate contact point of a wheel carries load (vtsafety.contact.points: tread and
         flange at once); False: the deepest point only (the single-point model).
+    conformal : bool
+        Points on the flange root and flank are conformal patches (vtsafety.contact.conformal);
+        False: Hertz ellipses at the deepest point of the gap everywhere.
     """
 
     friction: float = 0.3
@@ -97,6 +100,7 @@ class ContactParams(NamedTuple):
     creep_model: int = creep.CREEP_KALKER
     geometry_mode: int = GEOMETRY_ONLINE
     multi_point: bool = False
+    conformal: bool = True
 
 
 class ContactModel(NamedTuple):
@@ -108,7 +112,8 @@ class ContactModel(NamedTuple):
     ridge to slot 0, NaN where a slot is empty; vtsafety.contact.points.fill_table) on the grid
     ``tab_shift0 + i tab_dshift``, ``tab_roll0 + j tab_droll``; a [2, 12, 1, 1] dummy when not
     built.  ``multi_point``: 1 when
-    every separate point carries load, 0 for the deepest only.  ``hertz_tables``: the normal laws'
+    every separate point carries load, 0 for the deepest only.  ``conformal``: 1 when flank points
+    are conformal patches (vtsafety.contact.conformal).  ``hertz_tables``: the normal laws'
     tables (hertz.hertz_tables, computed once per process, copied into each model).
     """
 
@@ -136,6 +141,7 @@ class ContactModel(NamedTuple):
     creep_model: int
     geometry_mode: int
     multi_point: int
+    conformal: int
     coarse_stride: int
     hertz_tables: np.ndarray
     kalker_x0: float
@@ -244,7 +250,7 @@ def build_contact_model(
         float(cant), float(params.shear_centre_depth),
         float(params.friction), float(e_star), float(g_mod), float(nu),
         int(params.normal_model), int(params.creep_model), GEOMETRY_ONLINE, int(bool(params.multi_point)),
-        int(coarse_stride),
+        int(bool(params.conformal)), int(coarse_stride),
         _hertz_tables().copy(), kx0, kdx, kval,
         0.0, 1.0, 0.0, 1.0, dummy,
     )
