@@ -4,7 +4,9 @@ Calls ``wheelset_contact`` from a jitted loop, one core, with a slowly varying w
 (lateral shift sweeping +/- ``--amplitude`` mm, default 5 (into the tread-to-flange-root region
 of the default pair), yaw +/- 2 mrad) so that the search does real work, for the single-point
 and the multi-point contact.  Compilation is done before timing.
-Usage: ``python scripts/bench_contact.py [--json] [--n N] [--amplitude MM]``.
+With ``--flank hertz`` the flank points are Hertz ellipses instead of conformal patches (the
+patch enters from 10 degrees of contact angle: sweeps beyond about 8.5 mm reach it here).
+Usage: ``python scripts/bench_contact.py [--json] [--n N] [--amplitude MM] [--flank conformal|hertz]``.
 """
 
 from __future__ import annotations
@@ -47,6 +49,8 @@ def main() -> None:
     ap.add_argument("--json", action="store_true", help="print one JSON line")
     ap.add_argument("--n", type=int, default=200_000, help="evaluations per mode")
     ap.add_argument("--amplitude", type=float, default=5.0, help="lateral sweep amplitude [mm]")
+    ap.add_argument("--flank", choices=("conformal", "hertz"), default="conformal",
+                    help="normal contact on the flange root and flank")
     args = ap.parse_args()
     amp = args.amplitude * 1e-3
     out_ws, out_rail, out_diag = np.zeros(6), np.zeros((2, 4)), np.zeros((2, N_DIAG))
@@ -55,7 +59,8 @@ def main() -> None:
              for p in ("single", "multi")]
     for label, mode, multi in cases:
         t0 = time.perf_counter()
-        cm = build_contact_model("S1002CN", "CHN60", ContactParams(geometry_mode=mode, multi_point=multi))
+        cm = build_contact_model("S1002CN", "CHN60", ContactParams(geometry_mode=mode, multi_point=multi,
+                                                                   conformal=args.flank == "conformal"))
         build_s = time.perf_counter() - t0
         _loop(cm, 10, 97.2, amp, out_ws, out_rail, out_diag)  # compile (not timed)
         n = args.n if mode == GEOMETRY_TABLE else max(args.n // 5, 1000)
@@ -68,7 +73,7 @@ def main() -> None:
             print(f"{label:13s}: {n / dt:12,.0f} wheelset evaluations/s  ({1e6 * dt / n:6.2f} us each; "
                   f"model build {build_s:.2f} s incl. compilation)")
     if args.json:
-        print(json.dumps({"benchmark": "contact", **result}))
+        print(json.dumps({"benchmark": "contact", "amplitude_mm": args.amplitude, "flank": args.flank, **result}))
 
 
 if __name__ == "__main__":

@@ -1,10 +1,12 @@
-"""Study: single-point against multi-point contact in coupled runs that reach two-point contact.
+"""Study: single-point against multi-point contact, and the conformal flank patch against Hertz
+ellipses on the flank, in coupled runs that reach two-point and flange contact.
 
     python scripts/compare_contact_points.py [--json]
 
 Runs deterministic samples (rigid track, no irregularity, so that only the quasi-static curving
 and the contact model act) of the shipped curves with ``contact.points: single`` and ``multi``
-over the circular curve:
+over the circular curve (and ``contact.flank: hertz`` against the default ``conformal`` with
+every point):
 
 * R = 7000 m, 175 mm cant at 350 km/h (configs/curve-7000-350kmh.yaml): the quasi-static
   offset sits at the tread-to-flange-root jump of the single point (about 4.3 mm);
@@ -34,7 +36,7 @@ CASES = (
 )
 
 
-def run(path: str, speed_kmh: float, length: float, points: str) -> dict:
+def run(path: str, speed_kmh: float, length: float, points: str, flank: str = "conformal") -> dict:
     from vtsafety import dynamics
     from vtsafety.config import Scenario, load_scenario
     from vtsafety.study import build_model, irregularity_grid
@@ -43,6 +45,7 @@ def run(path: str, speed_kmh: float, length: float, points: str) -> dict:
     data["track"]["model"] = "rigid"
     data["solver"].update(evaluation_length=length, output_spacing=0.25)
     data["contact"]["points"] = points
+    data["contact"]["flank"] = flank
     data["operation"]["speeds"] = [speed_kmh / 3.6]
     sc = Scenario.model_validate(data)
     model = build_model(sc)
@@ -65,10 +68,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = {}
     for name, path, kmh, length in CASES:
-        for points in ("single", "multi"):
-            r = run(path, kmh, length, points)
-            out[f"{name}/{points}"] = r
-            print(f"{name:10s} {points:6s}  {r['status']:4s}  P max {r['P_max_kN']:6.1f} kN  P spread "
+        for points, flank in (("single", "conformal"), ("multi", "hertz"), ("multi", "conformal")):
+            r = run(path, kmh, length, points, flank)
+            out[f"{name}/{points}/{flank}"] = r
+            print(f"{name:10s} {points:6s} {flank:9s}  {r['status']:4s}  P max {r['P_max_kN']:6.1f} kN  P spread "
                   f"{r['P_spread_kN']:6.2f} kN  |H| max {r['H_max_kN']:6.2f} kN (step-rate extreme "
                   f"{r['H_extreme_kN']:6.2f})  |Q/P| max {r['QP_max']:.3f}")
     if args.json:

@@ -225,18 +225,18 @@ def test_a_run_must_start_on_tangent_track():
 @pytest.mark.parametrize("speed_kmh", [60.0, 130.0], ids=["excess", "deficiency"])
 def test_tight_curve_profile_contact_flange_and_equilibrium(speed_kmh):
     # The shipped tight curve (R = 700 m, 120 mm cant) with the profile contact (S1002 on CHN60
-    # at 1353 mm back-to-back, the pair these bounds were measured on; one point per wheel, table
-    # geometry), on rigid track to keep it short.  Whatever the contact geometry, the rails
-    # carry the vehicle's whole unbalanced lateral force; and the leading wheelset runs on its
-    # flange: beyond the lateral shift where the outer wheel's contact angle jumps (from the
-    # contact model's own geometry, ~8.8 mm).
+    # at 1353 mm back-to-back, the pair these bounds were measured on; every point of each
+    # wheel, conformal flank, table geometry), on rigid track to keep it short.  Whatever the
+    # contact geometry, the rails carry the vehicle's whole unbalanced lateral force; and the
+    # leading wheelset runs on its flange: beyond the lateral shift where the outer wheel's
+    # contact angle jumps (from the contact model's own geometry, ~8.8 mm).
     from vtsafety.config.loader import scenario_from_text
     from vtsafety.contact.characterise import characterise
     from vtsafety.study import build_model as build_scenario_model, contact_model, irregularity_grid
 
     sc = scenario_from_text(f"""
 track: {{model: rigid}}
-contact: {{flange_back_distance: 1353 mm, points: single}}
+contact: {{flange_back_distance: 1353 mm}}
 line: {{curve: {{radius: 700 m, cant: 120 mm, transition: 120 m, length: 300 m, start: 30 m}}}}
 operation: {{speeds: [{speed_kmh} km/h]}}
 solver: {{lead_in: 20 m, evaluation_length: 560 m}}
@@ -249,11 +249,13 @@ solver: {{lead_in: 20 m, evaluation_length: 560 m}}
     ch = list(model.channels)
     m = (res.position > 300.0) & (res.position < 420.0)  # whole vehicle in the circular curve
     aq = float(unbalanced_acceleration(v, 1 / 700.0, -roll_angle(0.12)))
-    # the sum at each output, then its median: at 130 km/h the second bogie's leading wheelset
-    # sits at the flange-contact onset, where the single contact point jumps between tread and
-    # flange (H of that wheelset chatters by ~10 kN; two-point contact is a separate change)
+    # the sum at each output, then its median; measured within 5e-7 (with one point per wheel
+    # the second bogie's leading wheelset, at the flange-contact onset, chatters between tread
+    # and flange by 8-10 kN at 130 km/h, and the median of the chattering sum missed by up to
+    # 5.8e-3 while its mean met the balance to 3e-5)
     h_sum = sum(res.histories[ch.index(f"H_ws{j}")][m] for j in range(1, 5))
-    assert np.median(h_sum) == pytest.approx(_total_mass(VehicleParams()) * aq, rel=2e-3)
+    assert np.median(h_sum) == pytest.approx(_total_mass(VehicleParams()) * aq, rel=1e-5)
+    assert np.ptp(h_sum) < 0.05e3  # no chatter
     shifts = -np.arange(0.0, 0.0095, 0.00025)
     angle = characterise(contact_model(sc), shifts).rows[:, 10]  # right wheel contact angle [deg]
     onset = shifts[np.argmax(angle > 15.0)]
