@@ -131,6 +131,7 @@ contact:
   creep_model: kalker_table
   geometry: table
   points: multi                  # tread and gauge-side tread both carry load near |y| = 0.83 mm
+  flank: conformal               # from 10 degrees of contact angle (flange root, flank): conformal patches
 
 irregularity:                    # paper section 2.3 / 3.1.1
   spectrum: tbt3352

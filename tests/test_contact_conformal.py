@@ -137,6 +137,9 @@ def test_the_default_pair_balances_through_the_conformal_flank_with_continuous_f
         half = np.max(np.abs(np.diff(colf(name)[(fine >= 5.8e-3) & (fine <= 7.2e-3)])))
         # continuous: 0.5 up to the curvature of the force over the step; a jump J keeps >= J
         assert half < 0.6 * coarse, (name, coarse, half)
+    # the tread keeps its Hertz point up to the flange root (5.47 mm); the flank is the patch
+    assert np.all(col("patch_left")[shifts < 5.4e-3] == 0.0) and np.all(col("patch_right") == 0.0)
+    assert np.all(col("patch_left")[shifts > 5.9e-3] == 1.0)
     lifted = shifts >= 6.64e-3
     assert np.all(col("N_right")[lifted] == 0.0) and np.all(c.status[lifted] == K.CONTACT_LIFT)
     # the resultant through the centre: tan(delta - roll) = (b + u_w) / r with the point's

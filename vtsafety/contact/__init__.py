@@ -13,6 +13,7 @@ from vtsafety.contact.kernel import (
     CONTACT_RANGE,
     DIAG_A,
     DIAG_B,
+    DIAG_CONFORMAL,
     DIAG_CURV_R,
     DIAG_CURV_W,
     DIAG_DELTA,

@@ -19,6 +19,7 @@ import numpy as np
 from vtsafety.contact import (
     DIAG_A,
     DIAG_B,
+    DIAG_CONFORMAL,
     DIAG_DELTA,
     DIAG_F11,
     DIAG_F22,
@@ -83,6 +84,8 @@ COLUMNS += [
     ("N2_left", "kN", "left wheel: normal force of the second point"),
     ("yw2_right", "mm", "right wheel: position of the second point on the wheel profile"),
     ("N2_right", "kN", "right wheel: normal force of the second point"),
+    ("patch_left", "-", "left wheel: share of the conformal flank patch in the deepest point (0: Hertz ellipse)"),
+    ("patch_right", "-", "right wheel: share of the conformal flank patch in the deepest point"),
 ]
 
 
@@ -223,6 +226,7 @@ def characterise(cm: ContactModel, shifts, *, axle_load: float = 140e3, amplitud
             R[DIAG_F11] * 1e-6, R[DIAG_F22] * 1e-6, fz * 1e-3,
             (L[DIAG_Q] + R[DIAG_Q]) * 1e-3, L[DIAG_NPOINTS], R[DIAG_NPOINTS],
             _second(L)[0] * 1e3, _second(L)[1] * 1e-3, _second(R)[0] * 1e3, _second(R)[1] * 1e-3,
+            L[DIAG_CONFORMAL], R[DIAG_CONFORMAL],
         ]
         if not ok:
             rows[i, 1:] = np.nan

@@ -44,8 +44,9 @@ from vtsafety._jit import njit
 from vtsafety.contact.geometry import _frame, _gap_at, _hermite, _lin, _trace
 
 #: contact angle (rail profile, towards the flange) from which the patch enters [rad]: above every
-#: tread contact of the shipped pairs (S1002/CHN60 reaches 7.5 degrees on the tread) and below the
-#: flange root's (20-35 degrees)
+#: tread contact of the shipped pairs and below the flange root's (S1002 on CHN60 at 1360 and
+#: 1353 mm, loaded sweeps over +-10 mm: at most 7.0 degrees on the tread, from 18.1 degrees on
+#: the flange root)
 ANGLE_START = math.radians(10.0)
 #: contact angle from which the point is the patch alone [rad]
 ANGLE_FULL = math.radians(16.0)

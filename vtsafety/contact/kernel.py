@@ -374,8 +374,8 @@ def wheelset_contact(cm, ws, rail, speed, out_ws, out_rail, out_diag):
 
 
 __all__ = [  # the geometry's names are re-exported: the contact's kernels import from here
-    "CONTACT_LIFT", "CONTACT_OK", "CONTACT_RANGE", "DIAG_CONFORMAL", "DIAG_NPOINTS", "DIAG_SECONDARY", "DIAG_WEIGHT", "GEOMETRY_ONLINE",
-    "GEOMETRY_TABLE", "MIN_CURV_RATIO", "NO_RAIL_GAP", "N_DIAG", "N_POINT_DIAG", "N_SEARCH", "S_GAP", "S_PX", "S_PY",
+    "CONTACT_LIFT", "CONTACT_OK", "CONTACT_RANGE", "DIAG_CONFORMAL", "DIAG_NPOINTS", "DIAG_SECONDARY", "DIAG_WEIGHT",
+    "GEOMETRY_ONLINE", "GEOMETRY_TABLE", "MIN_CURV_RATIO", "NO_RAIL_GAP", "N_DIAG", "N_POINT_DIAG", "N_SEARCH", "S_GAP", "S_PX", "S_PY",
     "S_PZ", "S_STATUS", "S_UR", "S_UW", "TABLE_REFINE_STEP", "TABLE_SLOT_FIELDS", "V_CREEP_MIN", "_locate",
     "_search", "_table", "fill_table", "search_wheel", "wheelset_contact",
 ]
