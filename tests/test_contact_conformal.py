@@ -61,7 +61,7 @@ def test_the_patch_of_a_cone_on_a_circular_head_is_its_exact_interpenetration(y,
     R - delta)."""
     cm = _two_cone_model("online", conformal=True)
     for (u, approach, _, _), m in zip(_two_cone_reference(cm, y, z), (TAPER_TREAD, TAPER_INNER)):
-        delta, u_c, b_eq, ok = flank_patch(cm, 1, y, z, 0.0, 0.0, 0.0, 0.0, 0.0, u, math.nan, 1.0, math.nan, 1.0)
+        delta, u_c, b_eq, ok = flank_patch(cm, 1, y, z, 0.0, 0.0, 0.0, 0.0, 0.0, u, *(math.nan, 1.0, math.nan) * 2)
         assert ok
         # the interpenetration is the vertical gap times the cosine of the rail's slope under the
         # wheel point: the distance to the rail's tangent there, short of the distance to the

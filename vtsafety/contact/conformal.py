@@ -54,8 +54,12 @@ ANGLE_FULL = math.radians(16.0)
 #: maximum; 1/2 gives a circular Hertz patch's radius exactly (a^2 = R delta), the value the
 #: equivalent curvature is calibrated on (Kik and Piotrowski use 0.55)
 EPSILON = 0.5
-#: longest walk of the patch, each way [profile nodes]
-MAX_NODES = 1200
+#: spacing of the nodes on which the patch samples the interpenetration [m] (every second node
+#: of the 0.05 mm profile grid; between them W is integrated as linear: on the closed form of
+#: tests/test_contact_conformal.py the equivalent curvature is then within 0.1 %)
+PATCH_STEP = 1.0e-4
+#: longest walk of the patch, each way [sampled nodes]
+MAX_NODES = 600
 
 
 @njit(inline="always")
@@ -85,50 +89,122 @@ def _penetration(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, s
 
 
 @njit(inline="always")
-def _walk(cm, side, j, direction, ridge, share, level, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
-    """Sums (sum W ds, sum W ds u) of the patch from node ``j`` in ``direction``, and False where
-    it ran off the profile.
+def _piece(u1, w1, u2, w2, length):
+    """Integrals (int W+ ds, int W+ u ds) over one piece of the walk, W linear from w1 at u1 to
+    w2 at u2, ``length`` the piece's arc length: the positive part only (exact for linear W, so
+    a node crossing the level changes nothing abruptly)."""
+    if w1 >= 0.0 and w2 >= 0.0:
+        return 0.5 * length * (w1 + w2), length * (w1 * (2.0 * u1 + u2) + w2 * (u1 + 2.0 * u2)) / 6.0
+    if w1 >= 0.0 and w1 > w2:
+        t = w1 / (w1 - w2)
+        uc = u1 + t * (u2 - u1)
+        return 0.5 * t * length * w1, t * length * w1 * (2.0 * u1 + uc) / 6.0
+    if w2 >= 0.0 and w2 > w1:
+        t = w2 / (w2 - w1)
+        uc = u2 - t * (u2 - u1)
+        return 0.5 * t * length * w2, t * length * w2 * (uc + 2.0 * u2) / 6.0
+    return 0.0, 0.0
 
-    Without a ridge on that side (``ridge`` < 0) the walk ends where h falls to the level.  With
-    one (node index ``ridge``: the last node of the point's own region), it goes on to the
-    ridge, then, where ``share`` > 0, on through the region beyond, weighted by ``share``, until
-    the overlap ends (h <= 0): a valley born inside the patch takes its region over gradually
-    (vtsafety.contact.points.approach_weight) instead of cutting it off."""
+
+@njit(inline="always")
+def _walk(cm, side, i, stride, direction, ridge, level, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
+    """(int W ds, int W u ds, ok, w_max, j_max, j_end) from node ``i`` in ``direction`` over
+    every ``stride``-th node, W = h - level linear between the nodes, until W falls to zero or
+    the walk reaches the wheel abscissa ``ridge`` (NaN: none; the piece up to it counts); ``ok``
+    False where it ran off the profile; the largest W met and its node; the last node."""
     n = cm.wheel_h.shape[0]
+    has_ridge = ridge == ridge
     sw = 0.0
     swu = 0.0
-    factor = 1.0
-    beyond = False
+    ua = cm.wheel_u0 + i * cm.wheel_du
+    wa = _penetration(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp) - level
+    qa = math.sqrt(1.0 + cm.wheel_dh[i] * cm.wheel_dh[i])
+    w_max = wa
+    j_max = i
+    j = i
     for _ in range(MAX_NODES):
-        if j < 1 or j > n - 2:
-            return sw, swu, beyond  # off the profile: fatal inside the point's own region
-        if ridge >= 0 and (j - ridge) * direction > 0:
-            if not share > 0.0:
-                break
-            beyond = True
-            factor = share
-        h = _penetration(cm, side, j, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
-        if beyond:
-            if not h > 0.0:
-                break
-        elif ridge < 0 and not h > level:
+        j += direction * stride
+        if j < 0 or j > n - 1:
+            return sw, swu, False, w_max, j_max, j - direction * stride
+        ub = cm.wheel_u0 + j * cm.wheel_du
+        wb = _penetration(cm, side, j, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp) - level
+        qb = math.sqrt(1.0 + cm.wheel_dh[j] * cm.wheel_dh[j])
+        length = abs(ub - ua) * 0.5 * (qa + qb)
+        if has_ridge and (ub - ridge) * direction > 0.0:
+            t = (ridge - ua) / (ub - ua)
+            a, b = _piece(ua, wa, ridge, wa + t * (wb - wa), t * length)
+            return sw + a, swu + b, True, w_max, j_max, j
+        a, b = _piece(ua, wa, ub, wb, length)
+        sw += a
+        swu += b
+        if wb > w_max:
+            w_max = wb
+            j_max = j
+        if not wb > 0.0:
             break
-        if h > level:
-            dh = cm.wheel_dh[j]
-            wgt = factor * (h - level) * math.sqrt(1.0 + dh * dh)
-            sw += wgt
-            swu += wgt * (cm.wheel_u0 + j * cm.wheel_du)
-        j += direction
-    return sw, swu, True
+        ua = ub
+        wa = wb
+        qa = qb
+    return sw, swu, True, w_max, j_max, j
+
+
+@njit(inline="always")
+def _beyond(cm, side, v, stride, direction, ridge, level, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
+    """(int W ds, int W u ds) of the region beyond ``ridge`` (``direction``: the side it lies on)
+    that holds the other point, at wheel abscissa ``v``: walked from the ridge outwards until W
+    falls to zero, and, where that ends short of the point, from the point both ways until W
+    falls to zero (towards the ridge it then stops where the first walk did, at the latest: the
+    regions above the level on either side of a stretch below it).  So the walks cover what
+    lies above the level near the ridge (where the vertical gap's ridge is no minimum of the
+    normal interpenetration, as on a conformal flank) and around the other point, not the
+    stretch between."""
+    n = cm.wheel_h.shape[0]
+    unit = cm.wheel_du * stride
+    k = (ridge - cm.wheel_u0) / unit
+    j_out = (int(math.floor(k)) if direction < 0 else int(math.ceil(k))) * stride
+    j_in = j_out - direction * stride
+    if j_out < 0 or j_out > n - 1 or j_in < 0 or j_in > n - 1:
+        return 0.0, 0.0
+    u_in = cm.wheel_u0 + j_in * cm.wheel_du
+    u_out = cm.wheel_u0 + j_out * cm.wheel_du
+    w_in = _penetration(cm, side, j_in, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp) - level
+    w_out = _penetration(cm, side, j_out, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp) - level
+    q_in = math.sqrt(1.0 + cm.wheel_dh[j_in] * cm.wheel_dh[j_in])
+    q_out = math.sqrt(1.0 + cm.wheel_dh[j_out] * cm.wheel_dh[j_out])
+    t = (ridge - u_in) / (u_out - u_in) if u_out != u_in else 1.0
+    w_r = w_in + t * (w_out - w_in)
+    sw, swu = _piece(ridge, w_r, u_out, w_out, abs(u_out - ridge) * 0.5 * (q_in + q_out))
+    j_end = j_out
+    if w_out > 0.0:
+        a, b, _, _, _, j_end = _walk(cm, side, j_out, stride, direction, math.nan, level, yc, zc, cphi, sphi, cpsi,
+                                     spsi, rr, ry, rz, crp, srp)
+        sw += a
+        swu += b
+    u_end = cm.wheel_u0 + j_end * cm.wheel_du
+    if not v == v or (v - u_end) * direction <= 0.0:
+        return sw, swu  # the walk from the ridge has passed the point (or there is none)
+    kv = int(round((v - cm.wheel_u0) / unit)) * stride
+    if (kv - j_end) * direction <= 0 or kv < 0 or kv > n - 1:
+        return sw, swu
+    a1, b1, _, _, _, _ = _walk(cm, side, kv, stride, -direction, math.nan, level, yc, zc, cphi, sphi, cpsi, spsi, rr,
+                               ry, rz, crp, srp)
+    a2, b2, _, _, _, _ = _walk(cm, side, kv, stride, direction, math.nan, level, yc, zc, cphi, sphi, cpsi, spsi, rr,
+                               ry, rz, crp, srp)
+    return sw + a1 + a2, swu + b1 + b2
 
 
 @njit(refcount=False)
-def flank_patch(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi, uw, u_lo, f_lo, u_hi, f_hi):
+def flank_patch(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi, uw, u_lo, f_lo, v_lo, u_hi, f_hi, v_hi):
     """The patch around the contact point at wheel abscissa ``uw``.
 
-    ``u_lo``, ``u_hi``: the ridges to the wheel's other points on either side (NaN: none); the
-    patch takes the shares ``f_lo``, ``f_hi`` of the regions beyond them (the deepest point:
-    1 - the other point's approach weight; a further point: 0, its region ends at the ridge).
+    ``u_lo``, ``u_hi``: the ridges to the wheel's other points on either side (NaN: none), and
+    ``v_lo``, ``v_hi`` those points' wheel abscissae; the patch takes the shares ``f_lo``,
+    ``f_hi`` of their regions beyond the ridges (the deepest point: 1 - the other point's
+    approach weight, so that a valley born inside the patch takes its region over gradually
+    (vtsafety.contact.points.approach_weight) instead of cutting it off; a further point: 0,
+    its region ends at the ridge).  The interpenetration is sampled every :data:`PATCH_STEP`
+    of wheel abscissa, on nodes fixed on the profile (so that the sums move continuously with
+    the pose).
 
     Returns ``(delta, u_c, b_eq, ok)``: the approach [m], the centroid's wheel abscissa [m], the
     equivalent lateral curvature half-sum [1/m]; ``ok`` False where the point does not overlap
@@ -137,58 +213,78 @@ def flank_patch(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi, uw, u_lo, f_
     yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp = _frame(cm, side, y, z, phi, psi, rail_y, rail_z,
                                                                   rail_phi)
     n = cm.wheel_h.shape[0]
-    # own region: nodes k_lo < i < k_hi (k = -1: no ridge on that side)
-    k_lo = -1
-    k_hi = -1
-    i_lo = 1
-    i_hi = n - 2
+    stride = max(1, int(round(PATCH_STEP / cm.wheel_du)))
+    # the nodes of the own region: between the ridges, one stride inside the profile
+    i_lo = stride
+    i_hi = ((n - 1) // stride - 1) * stride
     if u_lo == u_lo:
-        k_lo = max(0, int(math.floor((u_lo - cm.wheel_u0) / cm.wheel_du)))
-        i_lo = max(i_lo, k_lo + 1)
+        i_lo = max(i_lo, (int(math.floor((u_lo - cm.wheel_u0) / (cm.wheel_du * stride))) + 1) * stride)
     if u_hi == u_hi:
-        k_hi = min(n - 1, int(math.ceil((u_hi - cm.wheel_u0) / cm.wheel_du)))
-        i_hi = min(i_hi, k_hi - 1)
-    i = int(round((uw - cm.wheel_u0) / cm.wheel_du))
-    i = min(max(i, i_lo), i_hi)
+        i_hi = min(i_hi, (int(math.ceil((u_hi - cm.wheel_u0) / (cm.wheel_du * stride))) - 1) * stride)
     if i_hi < i_lo:
         return 0.0, uw, 0.0, False
-    # climb the interpenetration to its local maximum inside the own region
-    h = _penetration(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
-    hm = _penetration(cm, side, i - 1, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
-    hp = _penetration(cm, side, i + 1, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
-    step = 1 if (hp > h and hp >= hm and i < i_hi) else (-1 if (hm > h and i > i_lo) else 0)
-    for _ in range(MAX_NODES):
-        if step == 0:
-            break
-        j = i + step
-        if not i_lo <= j <= i_hi:
-            break
-        hn = _penetration(cm, side, j + step, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
-        if step > 0:
-            hm, h, hp = h, hp, hn
+    i = int(round((uw - cm.wheel_u0) / (cm.wheel_du * stride))) * stride
+    i = min(max(i, i_lo), i_hi)
+    delta = 0.0
+    level = 0.0
+    sw_lo = swu_lo = sw_hi = swu_hi = 0.0
+    for _ in range(4):
+        # climb the interpenetration to its local maximum inside the own region
+        h = _penetration(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+        hm = _penetration(cm, side, i - stride, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+        hp = _penetration(cm, side, i + stride, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+        step = stride if (hp > h and hp >= hm and i < i_hi) else (-stride if (hm > h and i > i_lo) else 0)
+        for _ in range(MAX_NODES):
+            if step == 0:
+                break
+            j = i + step
+            if not i_lo <= j <= i_hi:
+                break
+            hn = _penetration(cm, side, j + step, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+            if step > 0:
+                hm, h, hp = h, hp, hn
+            else:
+                hp, h, hm = h, hm, hn
+            i = j
+            if not (hp > h if step > 0 else hm > h):
+                break
+        # the maximum: the parabolic vertex through the node and its neighbours
+        delta = h
+        den = hm - 2.0 * h + hp
+        if den < 0.0:
+            delta = h - 0.125 * (hp - hm) * (hp - hm) / den
+        if not delta > 0.0:
+            return 0.0, uw, 0.0, False
+        level = (1.0 - EPSILON) * delta
+        sw_lo, swu_lo, ok_lo, w_lo, j_lo, _ = _walk(cm, side, i, stride, -1, u_lo, level, yc, zc, cphi, sphi, cpsi, spsi,
+                                                 rr, ry, rz, crp, srp)
+        sw_hi, swu_hi, ok_hi, w_hi, j_hi, _ = _walk(cm, side, i, stride, 1, u_hi, level, yc, zc, cphi, sphi, cpsi, spsi,
+                                                 rr, ry, rz, crp, srp)
+        if not (ok_lo and ok_hi):
+            return 0.0, uw, 0.0, False
+        # the patch's approach is the largest interpenetration of its region, not the nearest
+        # local maximum: where the region holds two, the climb from the point may reach either
+        # as the pose changes (and the approach would jump between them)
+        if w_lo > h - level and w_lo >= w_hi:
+            i = j_lo
+        elif w_hi > h - level:
+            i = j_hi
         else:
-            hp, h, hm = h, hm, hn
-        i = j
-        if not (hp > h if step > 0 else hm > h):
             break
-    # the maximum: the parabolic vertex through the node and its neighbours
-    delta = h
-    den = hm - 2.0 * h + hp
-    if den < 0.0:
-        delta = h - 0.125 * (hp - hm) * (hp - hm) / den
-    if not delta > 0.0:
-        return 0.0, uw, 0.0, False
-    level = (1.0 - EPSILON) * delta
-    sw_lo, swu_lo, ok_lo = _walk(cm, side, i, -1, k_lo, f_lo, level, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp,
-                                 srp)
-    sw_hi, swu_hi, ok_hi = _walk(cm, side, i + 1, 1, k_hi, f_hi, level, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz,
-                                 crp, srp)
     sw = sw_lo + sw_hi
-    if not (ok_lo and ok_hi and sw > 0.0):
+    swu = swu_lo + swu_hi
+    if u_lo == u_lo and v_lo == v_lo and f_lo > 0.0:
+        a, b = _beyond(cm, side, v_lo, stride, -1, u_lo, level, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+        sw += f_lo * a
+        swu += f_lo * b
+    if u_hi == u_hi and v_hi == v_hi and f_hi > 0.0:
+        a, b = _beyond(cm, side, v_hi, stride, 1, u_hi, level, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+        sw += f_hi * a
+        swu += f_hi * b
+    if not sw > 0.0:
         return 0.0, uw, 0.0, False
-    integral = sw * cm.wheel_du
-    q = 4.0 * EPSILON * delta / (3.0 * integral)
-    return delta, (swu_lo + swu_hi) / sw, EPSILON * delta * q * q, True
+    q = 4.0 * EPSILON * delta / (3.0 * sw)
+    return delta, swu / sw, EPSILON * delta * q * q, True
 
 
 @njit(inline="always")

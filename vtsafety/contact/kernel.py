@@ -81,8 +81,8 @@ DIAG_NPOINTS = 3 * N_POINT_DIAG  # number of the wheel's points in contact
 N_DIAG = DIAG_NPOINTS + 1
 
 @njit(refcount=False)
-def _point(cm, side, ws, rail_row, speed, gap, uw, ur, px, py, pz, weight, u_lo, f_lo, u_hi, f_hi, o, out_ws,
-           out_rail_row, out_diag_row):
+def _point(cm, side, ws, rail_row, speed, gap, uw, ur, px, py, pz, weight, u_lo, f_lo, v_lo, u_hi, f_hi, v_hi, o,
+           out_ws, out_rail_row, out_diag_row):
     """Forces of one contact point with its normal approach scaled by ``weight``: adds its load
     to ``out_ws`` and ``out_rail_row``, writes its diagnostics from column ``o`` (0: the wheel's
     deepest point, which also sets the rail row's contact position and its geometry columns even
@@ -91,8 +91,9 @@ def _point(cm, side, ws, rail_row, speed, gap, uw, ur, px, py, pz, weight, u_lo,
     On the flange root and flank (contact angle above conformal.ANGLE_START) the point becomes
     the conformal patch of its valley, blended with the Hertz point up to conformal.ANGLE_FULL:
     position, approach and lateral curvature move from the point's to the patch's.  ``u_lo``,
-    ``u_hi`` are the ridges to the wheel's other points (NaN: none) and ``f_lo``, ``f_hi`` the
-    shares of the regions beyond them that the patch takes (vtsafety.contact.conformal)."""
+    ``u_hi`` are the ridges to the wheel's other points (NaN: none), ``v_lo``, ``v_hi`` those
+    points' wheel abscissae and ``f_lo``, ``f_hi`` the shares of their regions that the patch
+    takes (vtsafety.contact.conformal.flank_patch)."""
     y = ws[0]
     z = ws[1]
     phi = ws[2]
@@ -106,7 +107,7 @@ def _point(cm, side, ws, rail_row, speed, gap, uw, ur, px, py, pz, weight, u_lo,
     b_eq = 0.0
     if share > 0.0:
         delta_p, u_c, b_eq, ok = flank_patch(cm, side, y, z, phi, psi, rail_row[0], rail_row[1], rail_row[2], uw,
-                                             u_lo, f_lo, u_hi, f_hi)
+                                             u_lo, f_lo, v_lo, u_hi, f_hi, v_hi)
         if ok:
             approach_h = -gap * math.cos(alpha_loc)
             approach_patch = approach_h + share * (delta_p - approach_h)
@@ -304,7 +305,7 @@ def _one_wheel(cm, side, ws, rail_row, speed, out_ws, out_rail_row, out_diag_row
     w1 = approach_weight(t0[0], t1[0], q1[0]) if separate(t1) else 0.0
     w2 = approach_weight(t0[0], t2[0], q2[0]) if separate(t2) else 0.0
     touching = _point(cm, side, ws, rail_row, speed, t0[0], t0[1], t0[2], t0[3], t0[4], t0[5], 1.0, q1[1], 1.0 - w1,
-                      q2[1], 1.0 - w2, 0, out_ws, out_rail_row, out_diag_row)
+                      t1[1], q2[1], 1.0 - w2, t2[1], 0, out_ws, out_rail_row, out_diag_row)
     if not touching:
         # the deepest point does not touch: no other does
         if status == CONTACT_OK:
@@ -321,8 +322,8 @@ def _one_wheel(cm, side, ws, rail_row, speed, out_ws, out_rail_row, out_diag_row
         # a further point's patch ends at the ridge towards the deepest one
         u_lo = math.nan if slot == 1 else q[1]
         u_hi = q[1] if slot == 1 else math.nan
-        if _point(cm, side, ws, rail_row, speed, t[0], t[1], t[2], t[3], t[4], t[5], weight, u_lo, 0.0, u_hi, 0.0, o,
-                  out_ws, out_rail_row, out_diag_row):
+        if _point(cm, side, ws, rail_row, speed, t[0], t[1], t[2], t[3], t[4], t[5], weight, u_lo, 0.0, math.nan, u_hi,
+                  0.0, math.nan, o, out_ws, out_rail_row, out_diag_row):
             out_diag_row[DIAG_P] += out_diag_row[o + DIAG_P]
             out_diag_row[DIAG_Q] += out_diag_row[o + DIAG_Q]
             n += 1
