@@ -139,8 +139,8 @@ def contact(
         "conicity_method": "kinematic wavelength (UIC 519 definition): 4 pi^2 r0 b / L^2",
         "yaw_rad": yaw * 1e-3,
         "unconverged_rows": int((~result.converged).sum()),
-        "status_codes": "0 ok, 1 contact at a profile edge, 2 wheel lift or outside the profile, "
-                        "8 loaded force balance not met (values NaN, not a result)",
+        "status_codes": "0 ok, 1 wheel lift (a wheel off its rail), 2 contact at a profile edge or outside the "
+                        "table, 8 loaded force balance not met (values NaN, not a result)",
     }
     if csv_path is not None:
         with open(csv_path, "w", newline="") as fh:
