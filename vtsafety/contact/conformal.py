@@ -76,7 +76,7 @@ def conformal_share(angle):
 
 
 @njit(inline="always")
-def _penetration(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
+def _node_penetration(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
     """Normal interpenetration at wheel node ``i``: minus the vertical gap times the cosine of
     the rail slope under it (< 0 apart; -1 m beside the rail head)."""
     u = cm.wheel_u0 + i * cm.wheel_du
@@ -86,6 +86,14 @@ def _penetration(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, s
         return -1.0
     s = _lin(cm.rail_u0, cm.rail_du, cm.rail_dz, ur)
     return -g / math.sqrt(1.0 + s * s)
+
+
+# The walks are compiled once and called, not inlined: inlined six times (with the evaluation of
+# the gap inlined in each) the patch took 60 s to compile.
+@njit(refcount=False)
+def _penetration(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
+    """:func:`_node_penetration` as a call (for the few evaluations outside the walks)."""
+    return _node_penetration(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
 
 
 @njit(inline="always")
@@ -106,7 +114,7 @@ def _piece(u1, w1, u2, w2, length):
     return 0.0, 0.0
 
 
-@njit(inline="always")
+@njit(refcount=False)
 def _walk(cm, side, i, stride, direction, ridge, level, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
     """(int W ds, int W u ds, ok, w_max, j_max, j_end) from node ``i`` in ``direction`` over
     every ``stride``-th node, W = h - level linear between the nodes, until W falls to zero or
@@ -117,7 +125,7 @@ def _walk(cm, side, i, stride, direction, ridge, level, yc, zc, cphi, sphi, cpsi
     sw = 0.0
     swu = 0.0
     ua = cm.wheel_u0 + i * cm.wheel_du
-    wa = _penetration(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp) - level
+    wa = _node_penetration(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp) - level
     qa = math.sqrt(1.0 + cm.wheel_dh[i] * cm.wheel_dh[i])
     w_max = wa
     j_max = i
@@ -127,7 +135,7 @@ def _walk(cm, side, i, stride, direction, ridge, level, yc, zc, cphi, sphi, cpsi
         if j < 0 or j > n - 1:
             return sw, swu, False, w_max, j_max, j - direction * stride
         ub = cm.wheel_u0 + j * cm.wheel_du
-        wb = _penetration(cm, side, j, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp) - level
+        wb = _node_penetration(cm, side, j, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp) - level
         qb = math.sqrt(1.0 + cm.wheel_dh[j] * cm.wheel_dh[j])
         length = abs(ub - ua) * 0.5 * (qa + qb)
         if has_ridge and (ub - ridge) * direction > 0.0:
@@ -148,7 +156,7 @@ def _walk(cm, side, i, stride, direction, ridge, level, yc, zc, cphi, sphi, cpsi
     return sw, swu, True, w_max, j_max, j
 
 
-@njit(inline="always")
+@njit(refcount=False)
 def _beyond(cm, side, v, stride, direction, ridge, level, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp):
     """(int W ds, int W u ds) of the region beyond ``ridge`` (``direction``: the side it lies on)
     that holds the other point, at wheel abscissa ``v``: walked from the ridge outwards until W
@@ -227,7 +235,7 @@ def flank_patch(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi, uw, u_lo, f_
     i = min(max(i, i_lo), i_hi)
     delta = 0.0
     level = 0.0
-    sw_lo = swu_lo = sw_hi = swu_hi = 0.0
+    sw = swu = 0.0
     for _ in range(4):
         # climb the interpenetration to its local maximum inside the own region
         h = _penetration(cm, side, i, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
@@ -256,12 +264,23 @@ def flank_patch(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi, uw, u_lo, f_
         if not delta > 0.0:
             return 0.0, uw, 0.0, False
         level = (1.0 - EPSILON) * delta
-        sw_lo, swu_lo, ok_lo, w_lo, j_lo, _ = _walk(cm, side, i, stride, -1, u_lo, level, yc, zc, cphi, sphi, cpsi, spsi,
-                                                 rr, ry, rz, crp, srp)
-        sw_hi, swu_hi, ok_hi, w_hi, j_hi, _ = _walk(cm, side, i, stride, 1, u_hi, level, yc, zc, cphi, sphi, cpsi, spsi,
-                                                 rr, ry, rz, crp, srp)
-        if not (ok_lo and ok_hi):
-            return 0.0, uw, 0.0, False
+        # both ways in a loop, the direction a value computed at run time: a constant argument
+        # would be compiled once per value (tests/test_kernel_specialisation.py)
+        sw = swu = 0.0
+        w_lo = w_hi = -1.0
+        j_lo = j_hi = i
+        for k in range(2):
+            direction = 2 * k - 1
+            a, b, ok, w_k, j_k, _ = _walk(cm, side, i, stride, direction, u_lo if k == 0 else u_hi, level, yc, zc, cphi,
+                                          sphi, cpsi, spsi, rr, ry, rz, crp, srp)
+            if not ok:
+                return 0.0, uw, 0.0, False
+            sw += a
+            swu += b
+            if k == 0:
+                w_lo, j_lo = w_k, j_k
+            else:
+                w_hi, j_hi = w_k, j_k
         # the patch's approach is the largest interpenetration of its region, not the nearest
         # local maximum: where the region holds two, the climb from the point may reach either
         # as the pose changes (and the approach would jump between them)
@@ -271,16 +290,15 @@ def flank_patch(cm, side, y, z, phi, psi, rail_y, rail_z, rail_phi, uw, u_lo, f_
             i = j_hi
         else:
             break
-    sw = sw_lo + sw_hi
-    swu = swu_lo + swu_hi
-    if u_lo == u_lo and v_lo == v_lo and f_lo > 0.0:
-        a, b = _beyond(cm, side, v_lo, stride, -1, u_lo, level, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
-        sw += f_lo * a
-        swu += f_lo * b
-    if u_hi == u_hi and v_hi == v_hi and f_hi > 0.0:
-        a, b = _beyond(cm, side, v_hi, stride, 1, u_hi, level, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp, srp)
-        sw += f_hi * a
-        swu += f_hi * b
+    for k in range(2):
+        ridge = u_lo if k == 0 else u_hi
+        v = v_lo if k == 0 else v_hi
+        f = f_lo if k == 0 else f_hi
+        if ridge == ridge and f > 0.0:
+            a, b = _beyond(cm, side, v, stride, 2 * k - 1, ridge, level, yc, zc, cphi, sphi, cpsi, spsi, rr, ry, rz, crp,
+                           srp)
+            sw += f * a
+            swu += f * b
     if not sw > 0.0:
         return 0.0, uw, 0.0, False
     q = 4.0 * EPSILON * delta / (3.0 * sw)
