@@ -68,11 +68,14 @@ def test_the_patch_of_a_cone_on_a_circular_head_is_its_exact_interpenetration(y,
         # circle by (1/2) g^2 sin^2(gamma) / R, 1.2e-4 of the approach at the largest one here
         # (measured 1.4e-4 with the vertex fit)
         assert delta == pytest.approx(approach, rel=3e-4)
-        # the centroid: measured within 0.4 um of the foot (the rectangle rule over 0.05 mm nodes)
+        # the centroid: measured within 0.5 um of the foot (W linear between nodes 0.1 mm apart)
         assert u_c == pytest.approx(u + m * approach / math.hypot(1.0, m), abs=2e-6)
-        # the curvature: the rectangle rule's error (du / half-width)^2 is below 1e-3 for these
-        # 2-8 mm half-widths
+        # the curvature: the trapezoid's error over nodes du = 0.1 mm apart, (du / half-width)^2
+        # / 4 of the integral, twice that in B_eq, is at most 1.2e-3 for these 2-8 mm
+        # half-widths (measured 1.1e-3 at the smallest)
         assert b_eq == pytest.approx(_exact_patch(delta), rel=2e-3)
+        # and the exact value is the circle of radius R - delta's to leading order (measured
+        # within 1.1e-3: the quartic term of the circle over the half-width)
         assert _exact_patch(delta) == pytest.approx(0.5 / (R_HEAD - delta), rel=2e-3)
 
 

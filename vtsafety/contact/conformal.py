@@ -12,11 +12,14 @@ no force balance exists between (docs/wheel-rail-pairing.md).
 :func:`flank_patch` treats such a point as a patch.  Its normal interpenetration along the
 wheel profile is h(u) = -g(u) cos(gamma_r), the vertical gap g of each profile node times the
 cosine of the rail's slope under it (the normal approach, as the Hertz point takes it).  From
-the point the walk climbs h to its local maximum delta, the patch's approach; the patch is the
-connected region around that maximum where h exceeds (1 - EPSILON) delta (the virtual
-penetration of Kik and Piotrowski's simplified non-Hertzian model, Veh. Syst. Dyn. 46 (2008)
-27-48), bounded by the ridges towards the wheel's other contact points.  With the excess
-W = h - (1 - EPSILON) delta over the arc length s,
+the point a walk climbs h to a local maximum; the patch is the connected region around it where
+h exceeds (1 - EPSILON) delta (the virtual penetration of Kik and Piotrowski's simplified
+non-Hertzian model, Veh. Syst. Dyn. 46 (2008) 27-48), delta the largest h of that region, the
+patch's approach.  The region ends at the ridges towards the wheel's other contact points; the
+deepest point's patch takes the share 1 - w of the region beyond such a ridge, w the other
+point's approach weight (vtsafety.contact.points.approach_weight), so that a valley born
+inside the patch takes its part over gradually.  With the excess W = h - (1 - EPSILON) delta
+over the arc length s,
 
 * the resultant acts at the centroid u_c of W (the point where the contact angle, the rolling
   radius and the creepages are evaluated), and
@@ -25,10 +28,13 @@ W = h - (1 - EPSILON) delta over the arc length s,
   direction the wheel's curvature at u_c.
 
 The Hertz ellipse of (delta, B_eq) then gives the force and the semi-axes for the creep law.
-For a paraboloid gap this is Hertz's own solution (u_c at the vertex, B_eq = B, to the
-quadrature error: tests/test_contact_conformal.py); where the gap is not one, delta, u_c and B_eq
-are integrals over the region and vary continuously with the pose, also where the deepest point
-of the vertical gap jumps along the arc.
+For a paraboloid gap this is Hertz's own ellipse (u_c at the deepest point of the normal
+interpenetration, B_eq = B, to the quadrature error: on a cone penetrating a circular head the
+exact approach, centroid and curvature to 1.4e-4, 0.5 um and 1.1e-3,
+tests/test_contact_conformal.py); where the gap is not one, delta, u_c and B_eq are integrals
+over the region and vary continuously with the pose, also where the deepest point of the
+vertical gap jumps along the arc.  The interpenetration is sampled every PATCH_STEP and taken
+as linear between the samples.
 
 The patch applies from a contact angle (measured on the rail profile, towards the flange) of
 :data:`ANGLE_START` on and fully from :data:`ANGLE_FULL`, blended in between
@@ -56,7 +62,7 @@ ANGLE_FULL = math.radians(16.0)
 EPSILON = 0.5
 #: spacing of the nodes on which the patch samples the interpenetration [m] (every second node
 #: of the 0.05 mm profile grid; between them W is integrated as linear: on the closed form of
-#: tests/test_contact_conformal.py the equivalent curvature is then within 0.1 %)
+#: tests/test_contact_conformal.py the equivalent curvature is then within 0.11 %)
 PATCH_STEP = 1.0e-4
 #: longest walk of the patch, each way [sampled nodes]
 MAX_NODES = 600
