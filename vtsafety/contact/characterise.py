@@ -206,8 +206,10 @@ def characterise(cm: ContactModel, shifts, *, axle_load: float = 140e3, amplitud
     solved = {}
     order = np.argsort(shifts, kind="stable")
     centre = int(np.argmin(np.abs(shifts[order]))) if shifts.size else 0
-    for run in (order[centre:], order[:centre][::-1]):
+    for k, run in enumerate((order[centre:], order[:centre][::-1])):
         start = None
+        if k == 1 and solved and solved[order[centre]][3]:  # downwards from the centre's balance too
+            start = (solved[order[centre]][5], solved[order[centre]][1])
         for i in run:
             solved[i] = _loaded(cm, float(shifts[i]), axle_load, yaw, start)
             start = (solved[i][5], solved[i][1]) if solved[i][3] else None
