@@ -62,6 +62,37 @@ def test_no_jitted_call_passes_a_constant_wheel_side():
     assert not offenders, "a constant wheel side compiles the callee once per side: " + ", ".join(offenders)
 
 
+def _int_constant(node: ast.AST) -> bool:
+    """An integer constant (or its negation): numba types it as a literal; a float constant it
+    does not (so float constants compile once)."""
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+        node = node.operand
+    return isinstance(node, ast.Constant) and isinstance(node.value, int) and not isinstance(node.value, bool)
+
+
+def _is_inlined(node: ast.FunctionDef) -> bool:
+    return any(isinstance(d, ast.Call) and any(k.arg == "inline" for k in d.keywords) for d in node.decorator_list)
+
+
+def test_no_jitted_call_passes_an_integer_constant_to_a_contact_kernel():
+    # The same for any integer argument of a compiled (not inlined) function of the contact model
+    # (first parameter cm): _point(..., 0, ...) for the deepest point beside _point(..., o, ...)
+    # for the further ones compiled the contact point twice (3-4 s of a first run).
+    params = {fn.name: [a.arg for a in fn.args.args] for _, fn in _jitted_functions()
+              if not _is_inlined(fn) and fn.args.args and fn.args.args[0].arg == "cm"}
+    assert {"_point", "_one_wheel", "slot_from_corners", "flank_patch"} <= set(params)
+    offenders = []
+    for path, fn in _jitted_functions():
+        for call in ast.walk(fn):
+            if isinstance(call, ast.Call) and isinstance(call.func, ast.Name) and call.func.id in params:
+                for i, arg in enumerate(call.args):
+                    if _int_constant(arg):
+                        name = params[call.func.id][i] if i < len(params[call.func.id]) else str(i)
+                        offenders.append(f"{path.relative_to(PACKAGE.parent)}:{call.lineno} {fn.name} -> "
+                                         f"{call.func.id}({name}={ast.unparse(arg)})")
+    assert not offenders, "an integer constant compiles the callee once per value: " + ", ".join(offenders)
+
+
 def test_the_check_sees_a_constant_side():
     # the check itself: a literal side in a jitted caller is found, a computed one is not
     src = (
@@ -74,3 +105,5 @@ def test_the_check_sees_a_constant_side():
     fn = ast.parse(src).body[0]
     calls = [c for c in ast.walk(fn) if isinstance(c, ast.Call) and getattr(c.func, "id", "") == "g"]
     assert [_constant(c.args[1]) for c in calls] == [True, False]
+    assert [_int_constant(c.args[1]) for c in calls] == [True, False]
+    assert not _int_constant(calls[0].args[2])  # 0.0: numba types floats without literals

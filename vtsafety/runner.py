@@ -9,6 +9,9 @@ returning plain arrays and a status (never raising for a numerical failure of th
 from __future__ import annotations
 
 import dataclasses
+import os
+import subprocess
+import sys
 from typing import Sequence
 
 import numpy as np
@@ -170,7 +173,10 @@ class VehicleTrackRunner:
         """Compile (or load from the cache) every kernel once, in the parent, before a fan-out.
 
         Runs a 2 m sample on perfect track with a copy of the scenario, so that workers load the
-        compiled code from the on-disk cache instead of racing to compile and write it.
+        compiled code from the on-disk cache instead of racing to compile and write it.  On a
+        first run with two cores or more, a helper process compiles the track's kernels while
+        this one compiles the vehicle's and the contact's; the coupled loop, compiled last, loads
+        both from the cache (the same machine code as compiling it all here, so the same results).
         """
         from vtsafety import dynamics
         from vtsafety.config import Scenario
@@ -179,9 +185,22 @@ class VehicleTrackRunner:
         data = samples.scenario.model_dump(mode="json")
         data["solver"].update(lead_in=1.0, evaluation_length=2.0)
         tiny = Scenario.model_validate(data)
-        x = irregularity_grid(tiny)
-        dynamics.run_sample(build_model(tiny), x=x, rail_irregularity=np.zeros((4, x.size)),
-                            speed=float(samples.scenario.operation.speeds[0]))
+        helper = _start_compile_helper(tiny) if self.needs_compiling() and _cores() >= 2 else None
+        try:
+            model = build_model(tiny)
+            x = irregularity_grid(tiny)
+            speed = float(samples.scenario.operation.speeds[0])
+            if helper is not None:
+                dynamics.compile_kernels(model, x=x, speed=speed, part="forces")
+                try:
+                    helper.wait(timeout=HELPER_WAIT_S)
+                except subprocess.TimeoutExpired:  # the run below compiles what is missing
+                    pass
+        finally:
+            if helper is not None and helper.poll() is None:
+                helper.kill()
+                helper.wait()
+        dynamics.run_sample(model, x=x, rail_irregularity=np.zeros((4, x.size)), speed=speed)
 
     def run(self, samples: SampleSet, k: int, speed: float, channels: Sequence[str]):
         from vtsafety import dynamics
@@ -199,6 +218,45 @@ class VehicleTrackRunner:
         index = [model.channels.index(c) for c in channels]
         scalars = {"sperling_vertical": result.sperling_vertical, "sperling_lateral": result.sperling_lateral, **known}
         return STATUS_OK, "", result.histories[index], result.extreme_max[index], result.extreme_min[index], scalars
+
+
+#: the longest wait [s] for the compile helper of a first run (it takes about half a minute)
+HELPER_WAIT_S = 600.0
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover - platforms without affinity
+        return os.cpu_count() or 1
+
+
+def _start_compile_helper(scenario: Scenario) -> subprocess.Popen | None:
+    """A process that compiles the track's kernels for ``scenario`` into numba's cache (it
+    inherits the cache folder through ``NUMBA_CACHE_DIR``); None if it cannot be started.  Its
+    output is discarded: if it fails, the parent compiles those kernels itself."""
+    code = "import sys; from vtsafety.runner import _compile_part; _compile_part(sys.stdin.read(), 'track')"
+    try:
+        proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+    except OSError:
+        return None
+    try:
+        proc.stdin.write(scenario.model_dump_json().encode())
+        proc.stdin.close()
+    except OSError:  # it exited already
+        pass
+    return proc
+
+
+def _compile_part(scenario_json: str, part: str) -> None:
+    """The compile helper's work: one part of the kernels (:func:`vtsafety.dynamics.compile_kernels`)."""
+    from vtsafety import dynamics
+    from vtsafety.study import build_model, irregularity_grid
+
+    scenario = Scenario.model_validate_json(scenario_json)
+    dynamics.compile_kernels(build_model(scenario), x=irregularity_grid(scenario),
+                             speed=float(scenario.operation.speeds[0]), part=part)
 
 
 __all__ = ["SPERLING_SCALARS", "STATUS_FAILED", "STATUS_NOT_RUN", "STATUS_OK", "ChannelSpec", "VehicleTrackRunner"]

@@ -57,6 +57,7 @@ from vtsafety.dynamics.model import (
     RunResult,
     SolverParams,
     build_model,
+    compile_kernels,
     run_sample,
     static_equilibrium,
 )
@@ -83,6 +84,7 @@ __all__ = [
     "SolverParams",
     "VehicleParams",
     "build_model",
+    "compile_kernels",
     "channel_table",
     "run_sample",
     "sperling_index",

@@ -479,6 +479,49 @@ def _new_track_state(model):
     return new_track_state(model.track_model)
 
 
+#: the parts of the step kernels that :func:`compile_kernels` compiles on their own
+KERNEL_PARTS = ("forces", "track")
+
+
+def compile_kernels(model: CoupledModel, *, x: np.ndarray, speed: float, part: str) -> None:
+    """Compile (or load from numba's on-disk cache) one part of the kernels of :func:`run_sample`,
+    with the argument types it uses, without running anything of meaning.
+
+    ``"forces"``: the vehicle and both contact models (:func:`static_equilibrium`'s residual);
+    ``"track"``: the rails, slab and supporting layer (static solve, start, step, transfer) and the
+    rails under the wheelsets.  Each part compiles into the cache, so that two processes
+    compiling one part each share the first run's compilation: the later :func:`run_sample`,
+    which compiles the coupled loop, loads both parts from the cache.
+    """
+    from vtsafety.track.kernels import rails_at, track_predict, track_start, track_static, track_transfer, track_update
+
+    if part not in KERNEL_PARTS:
+        raise ValueError(f"part must be one of {KERNEL_PARTS}, got {part!r}")
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    kp = _kernel_params(model, x, speed)
+    kp0 = kp._replace(speed=0.0)
+    rails = np.zeros((N_WHEELSET, 2, 6))
+    loads = np.zeros((N_WHEELSET, 2, 4))
+    if part == "forces":
+        _residual(model, kp0, rails, np.zeros(N_DOF), np.zeros(N_DOF), loads)
+        return
+    # the calls of static_equilibrium and run_kernel, in their argument types (the loads at 0 m,
+    # outside the segment, are ignored: nothing here needs a meaningful state)
+    tm = model.track_model
+    tst = _new_track_state(model)
+    x_loads = np.zeros(N_WHEELSET)
+    el = np.zeros((N_WHEELSET, 2, 6))
+    irr = np.zeros((4, x.size))
+    K.track_rails(model.vehicle, kp0, tm, tst, irr, kp.s_start, kp.track_shift, rails, np.zeros((N_WHEELSET, 2)),
+                  el, x_loads)
+    track_static(tm, tst, x_loads, loads)
+    rails_at(tm, tst, x_loads, el)
+    track_start(tm, tst, x_loads, loads)
+    track_predict(tm, tst, kp.dt, 0.0, 0.0)
+    track_update(tm, tst, x_loads, loads, kp.dt)
+    track_transfer(tm, tst)
+
+
 def run_sample(model: CoupledModel, *, x: np.ndarray, rail_irregularity: np.ndarray, speed: float,
                record_states: bool = False) -> RunResult:
     """Run one sample of the coupled model.
