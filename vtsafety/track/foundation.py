@@ -61,41 +61,38 @@ def _newmark_cache(track, st, dt):
 
 
 @njit(inline="always")
-def _rail_side_load(track, rail_y, ux, uv, f, r):
+def _rail_side_load(kh, ch, kv, cv, h, foot_half_width, rail_y, ux, uv, f, r):
     """The rail-driven part of the fastener load on slab mode r, field f, times the spacing a
     (divided by a: the load per unit length [N/m or N m/m]; the part of the fastener driven
     by the slab itself sits in slab_k / slab_c)."""
-    h = track.arm_foot
-    lr2 = track.foot_half_width * track.foot_half_width
+    lr2 = foot_half_width * foot_half_width
     total = 0.0
     if f == 0:
         for s in range(2):
-            total += track.kh * (ux[0, s, r] + h * ux[2, s, r]) + track.ch * (uv[0, s, r] + h * uv[2, s, r])
+            total += kh * (ux[0, s, r] + h * ux[2, s, r]) + ch * (uv[0, s, r] + h * uv[2, s, r])
     elif f == 1:
         for s in range(2):
-            total += track.kv * ux[1, s, r] + track.cv * uv[1, s, r]
+            total += kv * ux[1, s, r] + cv * uv[1, s, r]
     else:
         for s in range(2):
             d = rail_y[s]
-            total += track.kv * (d * ux[1, s, r] + lr2 * ux[2, s, r])
-            total += track.cv * (d * uv[1, s, r] + lr2 * uv[2, s, r])
+            total += kv * (d * ux[1, s, r] + lr2 * ux[2, s, r])
+            total += cv * (d * uv[1, s, r] + lr2 * uv[2, s, r])
     return total
 
 
 @njit(refcount=False)
-def _slab_newmark_field(track, st, dt, f):
-    """:func:`_slab_newmark` for one field (a loop over the slab modes with no branch inside)."""
+def _slab_newmark_field_flat(kh, ch, kv, cv, h, foot_half_width, rail_y, spacing, c, slab_mass, n_slab_modes, u, v,
+                             acc, ux, uv, inv, dt, f):
+    """:func:`_slab_newmark` for one field (a loop over the slab modes with no branch inside), given
+    the arrays and numbers it uses rather than the model's NamedTuples (vtsafety.track.kernels,
+    "Flat kernels")."""
     a0, a1, a2, hdt = newmark_coefficients(dt)
-    inv_a = 1.0 / track.spacing
-    u, v, acc = st.slab_u, st.slab_v, st.slab_a
-    ux, uv = st.support_x, st.support_v
-    c = track.slab_c_t
-    inv = st.newmark_inv
-    m0 = track.slab_mass[f, 0]
-    m1 = track.slab_mass[f, 1]
-    rail_y = track.rail_y
-    for r in range(track.n_slab_modes):
-        p0 = _rail_side_load(track, rail_y, ux, uv, f, r) * inv_a
+    inv_a = 1.0 / spacing
+    m0 = slab_mass[f, 0]
+    m1 = slab_mass[f, 1]
+    for r in range(n_slab_modes):
+        p0 = _rail_side_load(kh, ch, kv, cv, h, foot_half_width, rail_y, ux, uv, f, r) * inv_a
         u0, u1 = u[f, 0, r], u[f, 1, r]
         v0, v1 = v[f, 0, r], v[f, 1, r]
         w0, w1 = acc[f, 0, r], acc[f, 1, r]
@@ -114,6 +111,15 @@ def _slab_newmark_field(track, st, dt, f):
         u[f, 1, r] = n1
         acc[f, 0, r] = na0
         acc[f, 1, r] = na1
+
+
+@njit(inline="always")
+def _slab_newmark_field(track, st, dt, f):
+    """:func:`_slab_newmark_field_flat` with its arrays and numbers taken from the model."""
+    return _slab_newmark_field_flat(track.kh, track.ch, track.kv, track.cv, track.arm_foot, track.foot_half_width,
+                                    track.rail_y, track.spacing, track.slab_c_t, track.slab_mass,
+                                    track.n_slab_modes, st.slab_u, st.slab_v, st.slab_a, st.support_x,
+                                    st.support_v, st.newmark_inv, dt, f)
 
 
 @njit(refcount=False)
@@ -137,7 +143,8 @@ def _slab_consistent_acceleration(track, st):
     (M a = F - C v - K u), so that a Newmark run starts consistently (second order)."""
     for f in range(3):
         for r in range(track.n_slab_modes):
-            p0 = _rail_side_load(track, track.rail_y, st.support_x, st.support_v, f, r) / track.spacing
+            p0 = _rail_side_load(track.kh, track.ch, track.kv, track.cv, track.arm_foot, track.foot_half_width,
+                                 track.rail_y, st.support_x, st.support_v, f, r) / track.spacing
             u0, u1 = st.slab_u[f, 0, r], st.slab_u[f, 1, r]
             v0, v1 = st.slab_v[f, 0, r], st.slab_v[f, 1, r]
             k, c = track.slab_k, track.slab_c

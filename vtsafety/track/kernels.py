@@ -126,6 +126,13 @@ def rail_at(track, st, x, out):
     return TRACK_OK
 
 
+# Flat kernels.  numba passes a NamedTuple argument field by field: every array as its seven
+# words, so (track, st) make about 310 arguments per call of a kernel the compiler does not
+# inline, whatever few of them it reads.  The step's leaf kernels therefore take the arrays and
+# numbers they use (``_name_flat``); ``_name(track, st, ...)``, inlined into its callers, picks
+# them from the model.  The same operations in the same order: the same results, bit for bit
+# (BENCHMARKS.md: 0.4-0.5 us less per step for the rails).
+
 SINE_BLOCK = 8
 """Modes per block of the mode-shape recurrence (independent lanes for the vector unit)."""
 
@@ -158,34 +165,29 @@ def _mode_sines(track, x, sn, cs):
 
 
 @njit(refcount=False)
-def _load_sines(track, st, x_loads):
-    """Mode shapes sin((k + 1) pi x_j / L) of the loads at x_loads into st.load_sin (cached).
+def _load_sines_flat(length, nm, cos_t, load_gain, load_n, sn, sin_t, load_x, x_loads):
+    """Mode shapes sin((k + 1) pi x_j / L) of the loads at x_loads into load_sin (cached).
 
     Returns False when there are more loads than cache slots (nothing cached).  Positions
     outside (0, L) get their sines too; callers skip them.
     """
     n = x_loads.shape[0]
-    if n > st.load_x.shape[0]:
-        st.load_n[0] = 0
+    if n > load_x.shape[0]:
+        load_n[0] = 0
         return False
-    load_x = st.load_x
-    if st.load_n[0] == n:
+    if load_n[0] == n:
         same = True
         for j in range(n):
             if load_x[j] != x_loads[j]:
                 same = False
         if same:
             return True
-    sn = st.load_sin
-    sin_t = st.load_sin_t
-    cos_t = st.load_cos_t
-    nm = track.n_modes
     # _mode_sines for every load, the loads side by side (the same operations per load and mode,
     # so the same bits, tests; four loads as four lanes: 1.7 -> 1.1 us per step): the first
     # SINE_BLOCK terms by the angle-addition recurrence, then each from the one SINE_BLOCK back
     m0 = min(nm, SINE_BLOCK)
     for j in range(n):
-        theta = math.pi * x_loads[j] / track.length
+        theta = math.pi * x_loads[j] / length
         c1 = math.cos(theta)
         s1 = math.sin(theta)
         sk = s1
@@ -194,10 +196,10 @@ def _load_sines(track, st, x_loads):
             sin_t[k, j] = sk
             cos_t[k, j] = ck
             sk, ck = sk * c1 + ck * s1, ck * c1 - sk * s1
-        st.load_gain[j, 0, 0] = math.cos(SINE_BLOCK * theta)  # scratch (the loads' factors come later)
-        st.load_gain[j, 0, 1] = math.sin(SINE_BLOCK * theta)
+        load_gain[j, 0, 0] = math.cos(SINE_BLOCK * theta)  # scratch (the loads' factors come later)
+        load_gain[j, 0, 1] = math.sin(SINE_BLOCK * theta)
         load_x[j] = x_loads[j]
-    g = st.load_gain
+    g = load_gain
     j0 = 0
     while j0 + 4 <= n:  # four loads as four lanes
         cb0, cb1, cb2, cb3 = g[j0, 0, 0], g[j0 + 1, 0, 0], g[j0 + 2, 0, 0], g[j0 + 3, 0, 0]
@@ -224,23 +226,25 @@ def _load_sines(track, st, x_loads):
     for j in range(n):
         for k in range(nm):
             sn[j, k] = sin_t[k, j]
-    st.load_n[0] = n
+    load_n[0] = n
     return True
 
 
+@njit(inline="always")
+def _load_sines(track, st, x_loads):
+    """:func:`_load_sines_flat` with its arrays and numbers taken from the model."""
+    return _load_sines_flat(track.length, track.n_modes, st.load_cos_t, st.load_gain, st.load_n, st.load_sin,
+                            st.load_sin_t, st.load_x, x_loads)
+
+
 @njit(refcount=False)
-def _head_sums(track, st, n, out):
+def _head_sums_flat(nm, sn, sin_t, vr, xr, n, out):
     """out[j, s, f] = sum_k rail_x[f, s, k] sin_jk, out[j, s, 3 + f] the same for rail_v.
 
     Four loads at a time run as independent lanes over the transposed mode shapes, each a plain
     sum in mode order (the order of :func:`rail_at`); IEEE arithmetic throughout, so that the
     result does not depend on how the compiler arranged the code.
     """
-    nm = track.n_modes
-    xr = st.rail_x
-    vr = st.rail_v
-    sn = st.load_sin
-    sin_t = st.load_sin_t
     j0 = 0
     while j0 + 4 <= n:
         for s in range(2):
@@ -277,6 +281,12 @@ def _head_sums(track, st, n, out):
                     b += vr[f, s, k] * sn[j, k]
                 out[j, s, f] = a
                 out[j, s, 3 + f] = b
+
+
+@njit(inline="always")
+def _head_sums(track, st, n, out):
+    """:func:`_head_sums_flat` with its arrays and numbers taken from the model."""
+    return _head_sums_flat(track.n_modes, st.load_sin, st.load_sin_t, st.rail_v, st.rail_x, n, out)
 
 
 @njit(refcount=False)
@@ -324,22 +334,20 @@ def rails_at(track, st, x_loads, out):
 
 
 @njit(refcount=False)
-def _support_projection(track, st):
+def _support_projection_flat(class_layout, mode_class, mode_sign, n_classes, n_modes, vr, xr, uv, ux):
     """Rail displacement / velocity at the supports as DST coefficients (support_x, support_v)."""
-    ux, uv = st.support_x, st.support_v
-    xr, vr = st.rail_x, st.rail_v
-    if track.class_layout == CLASSES_IDENTITY:
+    if class_layout == CLASSES_IDENTITY:
         # every mode is its own class with sign +1: the projection is a copy (0 + 1 x = x)
         for f in range(3):
             for s in range(2):
-                for r in range(track.n_classes):
+                for r in range(n_classes):
                     ux[f, s, r] = xr[f, s, r]
                     uv[f, s, r] = vr[f, s, r]
         return
-    if track.class_layout == CLASSES_FOLDED:
+    if class_layout == CLASSES_FOLDED:
         # the general sums written out for the folded layout (the same operations in the same
         # order: 0 + 1 x_r, then + (-1) x_(2N - r)), in contiguous loops: 1.8 -> 1.0-1.1 us per step
-        n = track.n_classes
+        n = n_classes
         for f in range(3):
             for s in range(2):
                 uxr = ux[f, s]
@@ -349,12 +357,10 @@ def _support_projection(track, st):
                 for r in range(n):
                     uxr[r] = 0.0 + xrr[r]
                     uvr[r] = 0.0 + vrr[r]
-                for k in range(n + 1, track.n_modes):
+                for k in range(n + 1, n_modes):
                     uxr[2 * n - k] += -xrr[k]
                     uvr[2 * n - k] += -vrr[k]
         return
-    mode_class = track.mode_class
-    mode_sign = track.mode_sign
     # field by field, each class summing its modes in mode order (one contiguous row at a time
     # rather than six rows touched per mode)
     for f in range(3):
@@ -363,10 +369,10 @@ def _support_projection(track, st):
             uvr = uv[f, s]
             xrr = xr[f, s]
             vrr = vr[f, s]
-            for r in range(track.n_classes):
+            for r in range(n_classes):
                 uxr[r] = 0.0
                 uvr[r] = 0.0
-            for k in range(track.n_modes):
+            for k in range(n_modes):
                 r = mode_class[k]
                 if r < 0:
                     continue
@@ -375,17 +381,18 @@ def _support_projection(track, st):
                 uvr[r] += sg * vrr[k]
 
 
+@njit(inline="always")
+def _support_projection(track, st):
+    """:func:`_support_projection_flat` with its arrays and numbers taken from the model."""
+    return _support_projection_flat(track.class_layout, track.mode_class, track.mode_sign, track.n_classes,
+                                    track.n_modes, st.rail_v, st.rail_x, st.support_v, st.support_x)
+
+
 @njit(refcount=False)
-def _fastener_forces(track, st):
+def _fastener_forces_flat(h, ch, cv, foot_half_width, kh, kv, n_classes, ns, rail_y, fa, su, sv, uv, ux):
     """Fastener forces on the rails (eq. 23, energy-consistent form) as DST coefficients."""
-    ux, uv = st.support_x, st.support_v
-    h = track.arm_foot
-    lr2 = track.foot_half_width * track.foot_half_width
-    ns = track.n_slab_modes
-    fa = st.fastener
-    su, sv = st.slab_u, st.slab_v
-    rail_y = track.rail_y
-    for r in range(track.n_classes):
+    lr2 = foot_half_width * foot_half_width
+    for r in range(n_classes):
         sy = sz = sr = 0.0
         vy = vz = vr = 0.0
         if r < ns:  # classes without a slab mode see the slab at rest
@@ -400,27 +407,29 @@ def _fastener_forces(track, st):
             dzv = uv[1, s, r] - vz - d * vr
             dp = ux[2, s, r] - sr
             dpv = uv[2, s, r] - vr
-            fy = -track.kh * dy - track.ch * dyv
-            fz = -track.kv * dz - track.cv * dzv
+            fy = -kh * dy - ch * dyv
+            fz = -kv * dz - cv * dzv
             fa[0, s, r] = fy
             fa[1, s, r] = fz
             # lateral force at the foot, H_ra below the shear centre, plus the vertical pair at +-L_r
-            fa[2, s, r] = h * fy - lr2 * (track.kv * dp + track.cv * dpv)
+            fa[2, s, r] = h * fy - lr2 * (kv * dp + cv * dpv)
+
+
+@njit(inline="always")
+def _fastener_forces(track, st):
+    """:func:`_fastener_forces_flat` with its arrays and numbers taken from the model."""
+    return _fastener_forces_flat(track.arm_foot, track.ch, track.cv, track.foot_half_width, track.kh, track.kv,
+                                 track.n_classes, track.n_slab_modes, track.rail_y, st.fastener, st.slab_u,
+                                 st.slab_v, st.support_v, st.support_x)
 
 
 @njit(refcount=False)
-def _rail_modal_part(track, st):
+def _rail_modal_part_flat(class_layout, mode_class, mode_sign, nm, damp, rail_field_mass, w2, a, fa, ra, vr, xr):
     """rail_a = -omega^2 x - 2 zeta omega v + fastener / (a m): the free and supported rail."""
-    a = track.spacing
-    nm = track.n_modes
-    ra = st.rail_a
-    xr, vr, fa = st.rail_x, st.rail_v, st.fastener
-    w2, damp = track.rail_omega2, track.rail_damp
-    mode_class, mode_sign = track.mode_class, track.mode_sign
     for f in range(3):
-        coef = 1.0 / track.rail_field_mass[f] / a
+        coef = 1.0 / rail_field_mass[f] / a
         for s in range(2):
-            if track.class_layout == CLASSES_IDENTITY:
+            if class_layout == CLASSES_IDENTITY:
                 for k in range(nm):
                     acc = -w2[f, k] * xr[f, s, k] - damp[f, k] * vr[f, s, k]
                     ra[f, s, k] = acc + fa[f, s, k] * coef
@@ -433,14 +442,19 @@ def _rail_modal_part(track, st):
                     ra[f, s, k] = acc
 
 
+@njit(inline="always")
+def _rail_modal_part(track, st):
+    """:func:`_rail_modal_part_flat` with its arrays and numbers taken from the model."""
+    return _rail_modal_part_flat(track.class_layout, track.mode_class, track.mode_sign, track.n_modes,
+                                 track.rail_damp, track.rail_field_mass, track.rail_omega2, track.spacing,
+                                 st.fastener, st.rail_a, st.rail_v, st.rail_x)
+
+
 @njit(refcount=False)
-def _load_terms(track, st, n, gains):
+def _load_terms_flat(nm, sn, ra, n, gains):
     """rail_a[f, s, k] += g_j sn_jk for the loads j < n in order (gains[j, f, s]: load j's factor;
     sn_j: its cached mode shapes), four loads per pass over the modes: the same sums as one pass
     per load, a quarter of the passes."""
-    nm = track.n_modes
-    ra = st.rail_a
-    sn = st.load_sin
     for f in range(3):
         for s in range(2):
             row = ra[f, s]
@@ -462,6 +476,12 @@ def _load_terms(track, st, n, gains):
                 sj = sn[j]
                 for k in range(nm):
                     row[k] += g * sj[k]
+
+
+@njit(inline="always")
+def _load_terms(track, st, n, gains):
+    """:func:`_load_terms_flat` with its arrays and numbers taken from the model."""
+    return _load_terms_flat(track.n_modes, st.load_sin, st.rail_a, n, gains)
 
 
 @njit(refcount=False)
