@@ -77,7 +77,7 @@ def _is_inlined(node: ast.FunctionDef) -> bool:
 def test_no_jitted_call_passes_an_integer_constant_to_a_contact_kernel():
     # The same for any integer argument of a compiled (not inlined) function of the contact model
     # (first parameter cm): _point(..., 0, ...) for the deepest point beside _point(..., o, ...)
-    # for the further ones compiled the contact point twice (3-4 s of a first run).
+    # for the further ones compiled the contact point twice (about 2 s of a first run).
     params = {fn.name: [a.arg for a in fn.args.args] for _, fn in _jitted_functions()
               if not _is_inlined(fn) and fn.args.args and fn.args.args[0].arg == "cm"}
     assert {"_point", "_one_wheel", "slot_from_corners", "flank_patch"} <= set(params)

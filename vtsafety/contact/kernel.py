@@ -305,7 +305,7 @@ def _one_wheel(cm, side, ws, rail_row, speed, out_ws, out_rail_row, out_diag_row
     w1 = approach_weight(t0[0], t1[0], q1[0]) if separate(t1) else 0.0
     w2 = approach_weight(t0[0], t2[0], q2[0]) if separate(t2) else 0.0
     # the deepest point's columns start at 0, passed as a value: a literal 0 would compile _point
-    # a second time, for that constant (3-4 s of a first run), with no faster step for it
+    # a second time, for that constant (about 2 s of a first run), with no faster step for it
     o0 = 0 * N_POINT_DIAG
     touching = _point(cm, side, ws, rail_row, speed, t0[0], t0[1], t0[2], t0[3], t0[4], t0[5], 1.0, q1[1], 1.0 - w1,
                       t1[1], q2[1], 1.0 - w2, t2[1], o0, out_ws, out_rail_row, out_diag_row)
