@@ -91,15 +91,18 @@ else:
     import numpy as np
     r = dynamics.run_sample(model, x=x, rail_irregularity=np.zeros((4, x.size)),
                             speed=float(scenario.operation.speeds[0]))
-    print(json.dumps({"compiled": compiled, "status": int(r.status)}))
+    import hashlib
+    digest = hashlib.sha256(r.histories.tobytes() + r.extreme_max.tobytes() + r.extreme_min.tobytes()).hexdigest()
+    print(json.dumps({"compiled": compiled, "status": int(r.status), "digest": digest}))
 """
 
 
 @pytest.mark.slow
 def test_the_run_loads_the_helpers_track_kernels(tmp_path):
     # from an empty cache: the track part compiled in one process, then a run in another compiles
-    # everything else but none of the track's kernels (about a minute on two cores)
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    # everything else but none of the track's kernels, and gives bit for bit the results of a run
+    # that compiled everything itself (about three minutes on two cores)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "split"))
     text = _tiny().model_dump_json()
     first = subprocess.run([sys.executable, "-c", _PROBE, "part"], input=text, text=True, env=env,
                            capture_output=True, timeout=900)
@@ -113,3 +116,9 @@ def test_the_run_loads_the_helpers_track_kernels(tmp_path):
     assert "vtsafety.dynamics.kernel.run_kernel" in compiled  # the run compiled its own loop
     track = [name for name in compiled if name.startswith("vtsafety.track.")]
     assert track == [], f"the run compiled track kernels again: {track}"
+    alone = subprocess.run([sys.executable, "-c", _PROBE, "run"], input=text, text=True, capture_output=True,
+                           env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "alone")), timeout=900)
+    assert alone.returncode == 0, alone.stderr[-2000:]
+    single = json.loads(alone.stdout.strip().splitlines()[-1])
+    assert any(name.startswith("vtsafety.track.") for name in single["compiled"])  # it compiled them itself
+    assert single["digest"] == out["digest"]
