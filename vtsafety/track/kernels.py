@@ -131,7 +131,7 @@ def rail_at(track, st, x, out):
 # inline, whatever few of them it reads.  The step's leaf kernels therefore take the arrays and
 # numbers they use (``_name_flat``); ``_name(track, st, ...)``, inlined into its callers, picks
 # them from the model.  The same operations in the same order: the same results, bit for bit
-# (BENCHMARKS.md: 0.4-0.5 us less per step for the rails).
+# (the gain per step: BENCHMARKS.md, speed round two).
 
 SINE_BLOCK = 8
 """Modes per block of the mode-shape recurrence (independent lanes for the vector unit)."""
