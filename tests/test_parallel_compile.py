@@ -39,7 +39,7 @@ def test_compile_kernels_names_its_parts():
         dynamics.compile_kernels(build_model(tiny), x=irregularity_grid(tiny), speed=97.0, part="rails")
 
 
-def test_the_compile_helper_compiles_the_track_part_and_exits_cleanly():
+def test_the_compile_helper_runs_and_exits_cleanly():
     # the helper as warm_up starts it, in this test session's cache (it loads or compiles the
     # track kernels there): a failure in the helper's code shows as a non-zero exit
     from vtsafety.runner import _start_compile_helper
@@ -49,7 +49,7 @@ def test_the_compile_helper_compiles_the_track_part_and_exits_cleanly():
     assert proc.wait(timeout=600) == 0
 
 
-def test_a_broken_helper_only_costs_its_time(monkeypatch, tmp_path):
+def test_a_broken_helper_only_costs_its_time(monkeypatch):
     # warm_up does not depend on the helper: one that fails at once leaves the parent to compile
     # (here: load) everything itself, and the warm-up completes
     from vtsafety import runner as R
@@ -69,7 +69,8 @@ def test_a_broken_helper_only_costs_its_time(monkeypatch, tmp_path):
 
 
 _PROBE = """
-import json, sys
+import hashlib, json, sys
+import numpy as np
 from numba.core import event
 compiled = []
 class Rec(event.Listener):
@@ -88,10 +89,8 @@ if sys.argv[1] == "part":
     dynamics.compile_kernels(model, x=x, speed=float(scenario.operation.speeds[0]), part="track")
 else:
     event.register("numba:compile", Rec())
-    import numpy as np
     r = dynamics.run_sample(model, x=x, rail_irregularity=np.zeros((4, x.size)),
                             speed=float(scenario.operation.speeds[0]))
-    import hashlib
     digest = hashlib.sha256(r.histories.tobytes() + r.extreme_max.tobytes() + r.extreme_min.tobytes()).hexdigest()
     print(json.dumps({"compiled": compiled, "status": int(r.status), "digest": digest}))
 """

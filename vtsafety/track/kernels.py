@@ -390,7 +390,8 @@ def _support_projection(track, st):
 
 @njit(refcount=False)
 def _fastener_forces_flat(h, ch, cv, foot_half_width, kh, kv, n_classes, ns, rail_y, fa, su, sv, uv, ux):
-    """Fastener forces on the rails (eq. 23, energy-consistent form) as DST coefficients."""
+    """Fastener forces on the rails (eq. 23, energy-consistent form) as DST coefficients; ``h`` is
+    the foot's lever arm below the shear centre (track.arm_foot), ``ns`` the slab modes."""
     lr2 = foot_half_width * foot_half_width
     for r in range(n_classes):
         sy = sz = sr = 0.0
